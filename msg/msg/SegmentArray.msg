@@ -1,0 +1,3 @@
+# Segments that settled since the previous message.
+std_msgs/Header header
+Segment[] segments

@@ -1,0 +1,2 @@
+//! Subcommand implementations of the `hodyn` binary. Each returns `anyhow::Result<ExitCode>`;
+//! `main` prints an error once, on one line, and exits with status 2.

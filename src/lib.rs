@@ -1,0 +1,8 @@
+//! hodyn: higher-order dynamics for robot arms.
+//!
+//! The pure, deterministic core ([`spline`], [`dynamics`]) knows nothing of ROS or files;
+//! [`pipeline`] turns samples into output messages using message stamps only; the adapters
+//! (`bag`, `ros`, the CLI in `main.rs`) sit around it.
+
+pub mod dynamics;
+pub mod spline;

@@ -1,0 +1,1 @@
+//! C4 quintic splines through acceleration samples (DESIGN.md §1).
