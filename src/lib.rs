@@ -6,3 +6,4 @@
 
 pub mod dynamics;
 pub mod spline;
+pub mod synth;
