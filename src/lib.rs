@@ -6,5 +6,6 @@
 
 pub mod config;
 pub mod dynamics;
+pub mod pipeline;
 pub mod spline;
 pub mod synth;

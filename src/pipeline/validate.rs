@@ -1,0 +1,235 @@
+//! Input validation: every way a JointAccelerations sample can be unusable, named and counted.
+//!
+//! A rejected sample changes nothing downstream: the fit continues as if it had never arrived.
+
+use std::fmt;
+
+/// Why a sample was rejected. The `reason` names are stable: diagnostics and replay summaries
+/// count by them.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Rejection {
+    /// `name[]` and `acceleration[]` differ in length.
+    LengthMismatch { names: usize, values: usize },
+    /// No joints at all.
+    Empty,
+    /// A joint name appears twice.
+    DuplicateJoint { joint: String },
+    /// A joint the pipeline does not track.
+    UnknownJoint { joint: String },
+    /// A tracked joint is absent.
+    MissingJoint { joint: String },
+    /// NaN or ±Inf.
+    NonFinite { joint: String, value: f64 },
+    /// The stamp is not after the previous accepted sample's.
+    StampNotIncreasing { stamp_ns: i64, previous_ns: i64 },
+    /// A stamp that jumps further ahead than `input.max_gap` and is contradicted by the next
+    /// sample, which continues the previous stream.
+    StampOutlier { stamp_ns: i64, previous_ns: i64 },
+    /// The stamp is negative or its nanoseconds field is out of range.
+    InvalidStamp { sec: i64, nanosec: u64 },
+}
+
+impl Rejection {
+    /// Stable short name for counters.
+    pub fn reason(&self) -> &'static str {
+        match self {
+            Rejection::LengthMismatch { .. } => "length_mismatch",
+            Rejection::Empty => "empty",
+            Rejection::DuplicateJoint { .. } => "duplicate_joint",
+            Rejection::UnknownJoint { .. } => "unknown_joint",
+            Rejection::MissingJoint { .. } => "missing_joint",
+            Rejection::NonFinite { .. } => "non_finite",
+            Rejection::StampNotIncreasing { .. } => "stamp_not_increasing",
+            Rejection::StampOutlier { .. } => "stamp_outlier",
+            Rejection::InvalidStamp { .. } => "invalid_stamp",
+        }
+    }
+
+    /// Every reason, for counters that report zeros too.
+    pub const REASONS: [&'static str; 9] = [
+        "length_mismatch",
+        "empty",
+        "duplicate_joint",
+        "unknown_joint",
+        "missing_joint",
+        "non_finite",
+        "stamp_not_increasing",
+        "stamp_outlier",
+        "invalid_stamp",
+    ];
+}
+
+impl fmt::Display for Rejection {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            Rejection::LengthMismatch { names, values } => {
+                write!(f, "{names} joint names but {values} accelerations")
+            }
+            Rejection::Empty => write!(f, "no joints in the sample"),
+            Rejection::DuplicateJoint { joint } => write!(f, "joint `{joint}` appears twice"),
+            Rejection::UnknownJoint { joint } => write!(f, "unknown joint `{joint}`"),
+            Rejection::MissingJoint { joint } => write!(f, "joint `{joint}` is missing"),
+            Rejection::NonFinite { joint, value } => {
+                write!(f, "acceleration of `{joint}` is {value}")
+            }
+            Rejection::StampNotIncreasing {
+                stamp_ns,
+                previous_ns,
+            } => write!(
+                f,
+                "stamp {} s is not after the previous sample's {} s",
+                seconds(*stamp_ns),
+                seconds(*previous_ns)
+            ),
+            Rejection::StampOutlier {
+                stamp_ns,
+                previous_ns,
+            } => write!(
+                f,
+                "stamp {} s jumps {:.3} s ahead and the next sample continues from {} s",
+                seconds(*stamp_ns),
+                (*stamp_ns - *previous_ns) as f64 * 1e-9,
+                seconds(*previous_ns)
+            ),
+            Rejection::InvalidStamp { sec, nanosec } => {
+                write!(f, "invalid stamp sec={sec} nanosec={nanosec}")
+            }
+        }
+    }
+}
+
+fn seconds(stamp_ns: i64) -> String {
+    format!(
+        "{}.{:09}",
+        stamp_ns.div_euclid(1_000_000_000),
+        stamp_ns.rem_euclid(1_000_000_000)
+    )
+}
+
+/// Converts a ROS stamp to nanoseconds, rejecting what no clock produces.
+pub fn stamp_ns(sec: i32, nanosec: u32) -> Result<i64, Rejection> {
+    if sec < 0 || nanosec >= 1_000_000_000 {
+        return Err(Rejection::InvalidStamp {
+            sec: sec.into(),
+            nanosec: nanosec.into(),
+        });
+    }
+    Ok(i64::from(sec) * 1_000_000_000 + i64::from(nanosec))
+}
+
+/// Maps a message's joint order onto the tracked order: `order[k]` is the index in the message
+/// of tracked joint k. Reuses `order`'s allocation.
+pub fn map_joints(
+    tracked: &[String],
+    names: &[String],
+    values: &[f64],
+    order: &mut Vec<usize>,
+) -> Result<(), Rejection> {
+    if names.len() != values.len() {
+        return Err(Rejection::LengthMismatch {
+            names: names.len(),
+            values: values.len(),
+        });
+    }
+    if names.is_empty() {
+        return Err(Rejection::Empty);
+    }
+    for (i, name) in names.iter().enumerate() {
+        if names[..i].contains(name) {
+            return Err(Rejection::DuplicateJoint {
+                joint: name.clone(),
+            });
+        }
+        if !tracked.contains(name) {
+            return Err(Rejection::UnknownJoint {
+                joint: name.clone(),
+            });
+        }
+    }
+    order.clear();
+    for joint in tracked {
+        // Fast path: the same order as tracked, the usual case.
+        let guess = order.len();
+        let index = if names.get(guess) == Some(joint) {
+            Some(guess)
+        } else {
+            names.iter().position(|n| n == joint)
+        };
+        match index {
+            Some(i) => order.push(i),
+            None => {
+                return Err(Rejection::MissingJoint {
+                    joint: joint.clone(),
+                });
+            }
+        }
+    }
+    for &i in order.iter() {
+        if !values[i].is_finite() {
+            return Err(Rejection::NonFinite {
+                joint: names[i].clone(),
+                value: values[i],
+            });
+        }
+    }
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn names(v: &[&str]) -> Vec<String> {
+        v.iter().map(|s| (*s).to_owned()).collect()
+    }
+
+    #[test]
+    fn catalogue() {
+        let tracked = names(&["a", "b"]);
+        let mut order = Vec::new();
+        let check = |n: &[&str], v: &[f64], order: &mut Vec<usize>| {
+            map_joints(&tracked, &names(n), v, order)
+        };
+        assert_eq!(check(&["a", "b"], &[1.0, 2.0], &mut order), Ok(()));
+        assert_eq!(order, [0, 1]);
+        assert_eq!(check(&["b", "a"], &[1.0, 2.0], &mut order), Ok(()));
+        assert_eq!(order, [1, 0]);
+        assert_eq!(
+            check(&["a"], &[1.0, 2.0], &mut order).map_err(|r| r.reason()),
+            Err("length_mismatch")
+        );
+        assert_eq!(
+            check(&[], &[], &mut order).map_err(|r| r.reason()),
+            Err("empty")
+        );
+        assert_eq!(
+            check(&["a", "a"], &[1.0, 2.0], &mut order).map_err(|r| r.reason()),
+            Err("duplicate_joint")
+        );
+        assert_eq!(
+            check(&["a", "c"], &[1.0, 2.0], &mut order).map_err(|r| r.reason()),
+            Err("unknown_joint")
+        );
+        assert_eq!(
+            check(&["a"], &[1.0], &mut order).map_err(|r| r.reason()),
+            Err("missing_joint")
+        );
+        for bad in [f64::NAN, f64::INFINITY, f64::NEG_INFINITY] {
+            let err = check(&["b", "a"], &[1.0, bad], &mut order).unwrap_err();
+            let Rejection::NonFinite { joint, value } = err else {
+                panic!("expected non_finite, got {err:?}")
+            };
+            assert_eq!(joint, "a");
+            assert_eq!(value.to_bits(), bad.to_bits());
+        }
+        assert_eq!(
+            stamp_ns(-1, 0).map_err(|r| r.reason()),
+            Err("invalid_stamp")
+        );
+        assert_eq!(
+            stamp_ns(1, 1_000_000_000).map_err(|r| r.reason()),
+            Err("invalid_stamp")
+        );
+        assert_eq!(stamp_ns(2, 5), Ok(2_000_000_005));
+    }
+}
