@@ -7,5 +7,6 @@
 pub mod config;
 pub mod dynamics;
 pub mod pipeline;
+pub mod ros;
 pub mod spline;
 pub mod synth;

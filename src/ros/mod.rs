@@ -1,0 +1,4 @@
+//! The ROS 2 adapter: command-line conventions, parameters, and (with the live node) topics and
+//! services over ros2-client.
+
+pub mod ros_args;
