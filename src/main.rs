@@ -13,7 +13,10 @@ struct Cli {
 }
 
 #[derive(Subcommand)]
-enum Command {}
+enum Command {
+    /// Fit the C4 quintic through a CSV of acceleration samples and print its segments.
+    Fit(cli::fit::FitArgs),
+}
 
 fn main() -> ExitCode {
     tracing_subscriber::fmt()
@@ -21,7 +24,9 @@ fn main() -> ExitCode {
         .with_writer(std::io::stderr)
         .init();
     let cli = Cli::parse();
-    let result: anyhow::Result<ExitCode> = match cli.command {};
+    let result: anyhow::Result<ExitCode> = match cli.command {
+        Command::Fit(args) => cli::fit::run(&args),
+    };
     match result {
         Ok(code) => code,
         Err(err) => {

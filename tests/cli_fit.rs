@@ -1,0 +1,255 @@
+//! `hodyn fit` end to end: the seeds' Table 1 through the binary, and every bad input of
+//! issue 2 item 5 → exit status 2 with one stderr line naming file, line and column.
+
+use std::path::PathBuf;
+use std::process::{Command, Output};
+
+fn fixture(name: &str) -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+        .join("tests/fixtures/fit")
+        .join(name)
+}
+
+fn fit(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_hodyn"))
+        .arg("fit")
+        .args(args)
+        .output()
+        .expect("run hodyn")
+}
+
+/// The paper's printed Table 1 (both joints), highest power first.
+const PRINTED: [[[f64; 6]; 4]; 2] = [
+    [
+        [0.7681, 0.0, 0.0, 0.0, 0.0, 0.0],
+        [-2.3045, 2.3045, -0.6913, 0.1037, -0.0077, 0.0002],
+        [2.3045, -4.609, 3.4567, -1.1407, 0.1788, -0.0109],
+        [-0.7681, 2.3045, -2.7654, 1.6592, -0.4511, 0.0457],
+    ],
+    [
+        [1.0973, 0.0, 0.0, 0.0, 0.0, 0.0],
+        [-3.2921, 3.2921, -0.9876, 0.1481, -0.0111, 0.0003],
+        [3.2921, -6.5843, 4.9382, -1.6296, 0.2555, -0.0156],
+        [-1.0973, 3.2921, -3.9506, 2.3703, -0.6444, 0.0653],
+    ],
+];
+
+#[test]
+fn table1_through_the_binary() {
+    let file = fixture("table1.csv");
+    let out = fit(&[
+        file.to_str().unwrap(),
+        "--start",
+        "jerk=0",
+        "--end",
+        "snap=0",
+        "--json",
+        "--basis",
+        "global",
+    ]);
+    assert!(
+        out.status.success(),
+        "stderr: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let json: serde_json::Value = serde_json::from_slice(&out.stdout).expect("JSON output");
+    let joints = json["joints"].as_array().expect("joints array");
+    assert_eq!(joints.len(), 2);
+    for (j, joint) in joints.iter().enumerate() {
+        assert_eq!(joint["name"], ["j1", "j2"][j]);
+        let segments = joint["segments"].as_array().unwrap();
+        assert_eq!(segments.len(), 4);
+        for (i, segment) in segments.iter().enumerate() {
+            let t0 = segment["t0"].as_f64().unwrap();
+            assert!((t0 - 0.15 * i as f64).abs() < 1e-12);
+            let coeffs: Vec<f64> = segment["coeffs"]
+                .as_array()
+                .unwrap()
+                .iter()
+                .map(|c| c.as_f64().unwrap())
+                .collect();
+            assert_eq!(coeffs.len(), 6);
+            for k in 0..6 {
+                // Issue 2: within 6e-4 of the printed values (ascending in JSON).
+                let expected = PRINTED[j][i][5 - k];
+                assert!(
+                    (coeffs[k] - expected).abs() <= 6e-4,
+                    "joint {j} segment {i} tau^{k}: {} vs printed {expected}",
+                    coeffs[k]
+                );
+            }
+        }
+    }
+}
+
+#[test]
+fn local_basis_and_table_output() {
+    let file = fixture("table1.csv");
+    let out = fit(&[file.to_str().unwrap(), "--end", "snap=0", "--json"]);
+    assert!(out.status.success());
+    let json: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    // Local basis: c0 of segment 1 is q(0.15) = 0.7681·0.15⁵ (segment 0 is 0.7681·t⁵).
+    let c0 = json["joints"][0]["segments"][1]["coeffs"][0]
+        .as_f64()
+        .unwrap();
+    assert!(
+        (c0 - 0.7681 * 0.15f64.powi(5)).abs() < 1e-12,
+        "q(0.15) = {c0}"
+    );
+    let table = fit(&[file.to_str().unwrap()]);
+    assert!(table.status.success());
+    let text = String::from_utf8_lossy(&table.stdout);
+    assert!(
+        text.contains("joint j1") && text.contains("joint j2"),
+        "{text}"
+    );
+}
+
+#[test]
+fn end_position_and_initial_state_options() {
+    let file = fixture("table1.csv");
+    let out = fit(&[
+        file.to_str().unwrap(),
+        "--q0",
+        "1,-2",
+        "--end-position",
+        "3,4",
+        "--json",
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let json: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    for (j, (q0, qn)) in [(1.0, 3.0), (-2.0, 4.0)].into_iter().enumerate() {
+        let segments = json["joints"][j]["segments"].as_array().unwrap();
+        let first: Vec<f64> = segments[0]["coeffs"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|c| c.as_f64().unwrap())
+            .collect();
+        assert!((first[0] - q0).abs() < 1e-12);
+        let last = segments.last().unwrap();
+        let h = last["t1"].as_f64().unwrap() - last["t0"].as_f64().unwrap();
+        let end: f64 = last["coeffs"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .enumerate()
+            .map(|(k, c)| c.as_f64().unwrap() * h.powi(k as i32))
+            .sum();
+        assert!(
+            (end - qn).abs() < 1e-9,
+            "joint {j}: q(tn) = {end}, wanted {qn}"
+        );
+    }
+}
+
+/// Exit 2, exactly one stderr line, containing every `needle`.
+fn assert_bad(args: &[&str], needles: &[&str]) {
+    let out = fit(args);
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "args {args:?}: stderr {stderr}");
+    assert_eq!(
+        stderr.trim_end().lines().count(),
+        1,
+        "one line expected: {stderr}"
+    );
+    for needle in needles {
+        assert!(
+            stderr.contains(needle),
+            "args {args:?}: {stderr:?} lacks {needle:?}"
+        );
+    }
+    assert!(!stderr.contains("panicked"), "{stderr}");
+}
+
+fn assert_bad_file(name: &str, position: &str, extra: &str) {
+    let file = fixture(name);
+    let path = file.to_str().unwrap();
+    assert_bad(&[path], &[&format!("{name}:{position}:"), extra]);
+}
+
+#[test]
+fn non_increasing_t() {
+    assert_bad_file("non_increasing.csv", "4:1", "strictly increase");
+}
+
+#[test]
+fn duplicate_t() {
+    assert_bad_file("duplicate_t.csv", "4:1", "duplicates");
+}
+
+#[test]
+fn nan_sample() {
+    assert_bad_file("nan.csv", "3:3", "acceleration of joint \"j2\" is NaN");
+}
+
+#[test]
+fn infinite_sample() {
+    assert_bad_file("inf.csv", "3:2", "infinite");
+}
+
+#[test]
+fn ragged_row() {
+    assert_bad_file("ragged.csv", "3:3", "2 fields");
+}
+
+#[test]
+fn header_without_joints() {
+    assert_bad_file("no_joints.csv", "1:2", "no joint columns");
+}
+
+#[test]
+fn header_without_t() {
+    assert_bad_file("bad_header.csv", "1:1", "\"t\"");
+}
+
+#[test]
+fn unparsable_number() {
+    assert_bad_file("unparsable.csv", "4:2", "\"abc\" is not a number");
+}
+
+#[test]
+fn too_few_rows_for_the_end_conditions() {
+    // 2 samples: jerk=0 start and not-a-knot end need 3.
+    assert_bad_file("too_few.csv", "3:1", "at least 3");
+    // The same file is enough for jerk/snap ends (1 interval).
+    let file = fixture("too_few.csv");
+    let ok = fit(&[file.to_str().unwrap(), "--end", "snap=0"]);
+    assert!(
+        ok.status.success(),
+        "{}",
+        String::from_utf8_lossy(&ok.stderr)
+    );
+}
+
+#[test]
+fn missing_file() {
+    assert_bad(&["no-such-file.csv"], &["no-such-file.csv", "cannot read"]);
+}
+
+#[test]
+fn bad_option_values() {
+    let file = fixture("table1.csv");
+    let path = file.to_str().unwrap();
+    assert_bad(&[path, "--start", "clamped"], &["--start", "jerk=V"]);
+    assert_bad(&[path, "--end", "snap=x"], &["--end", "\"x\""]);
+    assert_bad(&[path, "--q0", "1,2,3"], &["--q0", "3 values for 2 joints"]);
+    assert_bad(&[path, "--v0", "1,zz"], &["--v0", "item 2"]);
+    assert_bad(&[path, "--basis", "chebyshev"], &["--basis"]);
+    assert_bad(&[path, "--smoothing", "auto"], &["not available yet"]);
+    assert_bad(&[path, "--smoothing", "0.01"], &["not available yet"]);
+    assert_bad(&[path, "--smoothing", "lots"], &["--smoothing"]);
+}
+
+#[test]
+fn unknown_option() {
+    // clap's usage error: exit 2 naming the option (several lines: usage and tip).
+    let file = fixture("table1.csv");
+    let out = fit(&[file.to_str().unwrap(), "--frobnicate"]);
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("--frobnicate"));
+}
