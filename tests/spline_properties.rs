@@ -55,19 +55,21 @@ fn case(max_knots: usize) -> impl Strategy<Value = Case> {
             end_condition(),
             0i64..1_800_000_000_000_000_000,
         )
-            .prop_map(move |(ratios, base, accelerations, q0, v0, start, end, epoch_ns)| Case {
-                joints,
-                spacing_ns: ratios
-                    .iter()
-                    .map(|r| (10f64.powf(base + r) * 1e9).round().max(1000.0) as i64)
-                    .collect(),
-                accelerations,
-                q0,
-                v0,
-                start,
-                end,
-                epoch_ns,
-            })
+            .prop_map(
+                move |(ratios, base, accelerations, q0, v0, start, end, epoch_ns)| Case {
+                    joints,
+                    spacing_ns: ratios
+                        .iter()
+                        .map(|r| (10f64.powf(base + r) * 1e9).round().max(1000.0) as i64)
+                        .collect(),
+                    accelerations,
+                    q0,
+                    v0,
+                    start,
+                    end,
+                    epoch_ns,
+                },
+            )
     })
 }
 
@@ -89,7 +91,11 @@ impl Case {
 
     fn columns(&self) -> Vec<Vec<f64>> {
         (0..self.joints)
-            .map(|j| (0..self.knots()).map(|k| self.accelerations[k * self.joints + j]).collect())
+            .map(|j| {
+                (0..self.knots())
+                    .map(|k| self.accelerations[k * self.joints + j])
+                    .collect()
+            })
             .collect()
     }
 
@@ -109,7 +115,10 @@ fn scales(fit: &QuinticSpline, joint: usize) -> [f64; 6] {
     let knots = fit.knots();
     for i in 0..fit.segment_count() {
         let c = fit.local_coefficients(joint, i);
-        for d in [evaluate_local(c, 0.0), evaluate_local(c, knots[i + 1] - knots[i])] {
+        for d in [
+            evaluate_local(c, 0.0),
+            evaluate_local(c, knots[i + 1] - knots[i]),
+        ] {
             for k in 0..6 {
                 scale[k] = scale[k].max(d[k].abs());
             }
@@ -274,19 +283,32 @@ fn stream_case(case: &Case) -> StreamRun {
             stamp += case.spacing_ns[k - 1];
         }
         let outcome = stream
-            .push(stamp, &case.accelerations[k * case.joints..(k + 1) * case.joints])
+            .push(
+                stamp,
+                &case.accelerations[k * case.joints..(k + 1) * case.joints],
+            )
             .expect("push");
         newest_snap.push(if outcome.ready {
-            (0..case.joints).map(|j| stream.solver().snap(k, j)).collect()
+            (0..case.joints)
+                .map(|j| stream.solver().snap(k, j))
+                .collect()
         } else {
             vec![f64::NAN; case.joints]
         });
     }
     let copy = |stream: &QuinticStream| -> Vec<(i64, Vec<[f64; 6]>)> {
-        stream.settled_segments().map(|s| (s.duration_ns, s.coefficients.to_vec())).collect()
+        stream
+            .settled_segments()
+            .map(|s| (s.duration_ns, s.coefficients.to_vec()))
+            .collect()
     };
     let settled = copy(&stream);
     let forced = stream.forced_settle_count();
     stream.finish();
-    StreamRun { settled, all: copy(&stream), newest_snap, forced }
+    StreamRun {
+        settled,
+        all: copy(&stream),
+        newest_snap,
+        forced,
+    }
 }
