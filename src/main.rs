@@ -13,7 +13,10 @@ struct Cli {
 }
 
 #[derive(Subcommand)]
-enum Command {}
+enum Command {
+    /// Efforts Q, Q', Q'' and energies E0..E3 of one state (JSON in, JSON out).
+    Dynamics(cli::dynamics::DynamicsArgs),
+}
 
 fn main() -> ExitCode {
     tracing_subscriber::fmt()
@@ -21,7 +24,9 @@ fn main() -> ExitCode {
         .with_writer(std::io::stderr)
         .init();
     let cli = Cli::parse();
-    let result: anyhow::Result<ExitCode> = match cli.command {};
+    let result: anyhow::Result<ExitCode> = match cli.command {
+        Command::Dynamics(args) => cli::dynamics::run(args),
+    };
     match result {
         Ok(code) => code,
         Err(err) => {
