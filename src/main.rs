@@ -16,6 +16,8 @@ struct Cli {
 enum Command {
     /// Fit the C4 quintic through a CSV of acceleration samples and print its segments.
     Fit(cli::fit::FitArgs),
+    /// Efforts Q, Q', Q'' and energies E0..E3 of one state (JSON in, JSON out).
+    Dynamics(cli::dynamics::DynamicsArgs),
 }
 
 fn main() -> ExitCode {
@@ -26,6 +28,7 @@ fn main() -> ExitCode {
     let cli = Cli::parse();
     let result: anyhow::Result<ExitCode> = match cli.command {
         Command::Fit(args) => cli::fit::run(&args),
+        Command::Dynamics(args) => cli::dynamics::run(args),
     };
     match result {
         Ok(code) => code,

@@ -2,3 +2,4 @@
 //! `main` prints an error once, on one line, and exits with status 2.
 
 pub mod fit;
+pub mod dynamics;
