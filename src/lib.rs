@@ -4,5 +4,7 @@
 //! [`pipeline`] turns samples into output messages using message stamps only; the adapters
 //! (`bag`, `ros`, the CLI in `main.rs`) sit around it.
 
+pub mod bag;
 pub mod dynamics;
+pub mod msgs;
 pub mod spline;
