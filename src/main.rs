@@ -13,7 +13,10 @@ struct Cli {
 }
 
 #[derive(Subcommand)]
-enum Command {}
+enum Command {
+    /// Salvage a truncated recording: every complete message into a complete MCAP file.
+    Recover(cli::recover::RecoverArgs),
+}
 
 fn main() -> ExitCode {
     tracing_subscriber::fmt()
@@ -21,7 +24,9 @@ fn main() -> ExitCode {
         .with_writer(std::io::stderr)
         .init();
     let cli = Cli::parse();
-    let result: anyhow::Result<ExitCode> = match cli.command {};
+    let result: anyhow::Result<ExitCode> = match cli.command {
+        Command::Recover(args) => cli::recover::run(&args),
+    };
     match result {
         Ok(code) => code,
         Err(err) => {

@@ -1,0 +1,216 @@
+//! rosbag2-compatible MCAP writer.
+
+use std::collections::BTreeMap;
+use std::fs::File;
+use std::io::{BufWriter, Seek, Write};
+use std::path::{Path, PathBuf};
+
+use mcap::records::MessageHeader;
+
+use super::BagError;
+use super::schema::{self, QosProfile};
+use crate::msgs::{self, RosMessage};
+
+/// Target uncompressed chunk size. mcap closes a chunk before the message that would start
+/// beyond the target, so chunks stay ≤ 768 KiB + one message: ≤ 1 MiB for messages < 256 KiB.
+pub const CHUNK_SIZE_BYTES: u64 = 768 * 1024;
+
+/// The Header record's `library`: fixed, so files do not depend on anything but their content.
+pub const LIBRARY: &str = concat!("hodyn ", env!("CARGO_PKG_VERSION"), " (mcap-rust)");
+
+struct Topic {
+    channel_id: u16,
+    type_name: String,
+    next_sequence: u32,
+}
+
+/// Writes a `ros2`-profile MCAP file. Create, add topics (or let [`write`](Self::write) add them
+/// with [`QosProfile::RELIABLE`]), write, [`flush`](Self::flush) periodically if the process may
+/// be killed, and [`finish`](Self::finish).
+pub struct BagWriter<W: Write + Seek> {
+    mcap: mcap::Writer<W>,
+    topics: BTreeMap<String, Topic>,
+    /// Reused CDR buffer: writing a message allocates nothing once it has grown.
+    payload: Vec<u8>,
+    messages_written: u64,
+    /// For error messages.
+    name: String,
+}
+
+impl BagWriter<BufWriter<File>> {
+    /// Creates (truncates) `path`.
+    pub fn create(path: &Path) -> Result<Self, BagError> {
+        let file = File::create(path).map_err(|source| BagError::Io {
+            path: PathBuf::from(path),
+            source,
+        })?;
+        Self::with_name(BufWriter::new(file), path.display().to_string())
+    }
+}
+
+impl<W: Write + Seek> BagWriter<W> {
+    /// A writer onto any seekable stream (e.g. `Cursor<Vec<u8>>`).
+    pub fn new(out: W) -> Result<Self, BagError> {
+        Self::with_name(out, "MCAP output".to_string())
+    }
+
+    fn with_name(out: W, name: String) -> Result<Self, BagError> {
+        let options = mcap::WriteOptions::new()
+            .profile(schema::PROFILE)
+            .library(LIBRARY)
+            .compression(Some(mcap::Compression::Zstd))
+            .chunk_size(Some(CHUNK_SIZE_BYTES))
+            // Multi-threaded zstd keeps the open chunk inside the worker threads, so a kill
+            // would lose it even after flush(); single-threaded streams it to the file.
+            .compression_threads(0);
+        let mcap = options.create(out).map_err(|source| BagError::Mcap {
+            context: format!("{name}: writing the MCAP header"),
+            source,
+        })?;
+        Ok(Self {
+            mcap,
+            topics: BTreeMap::new(),
+            payload: Vec::with_capacity(256),
+            messages_written: 0,
+            name,
+        })
+    }
+
+    fn mcap_error(&self, what: String) -> impl FnOnce(mcap::McapError) -> BagError + use<W> {
+        let context = format!("{}: {what}", self.name);
+        move |source| BagError::Mcap { context, source }
+    }
+
+    /// Adds `topic` carrying messages of type `T`, offered with `qos`. Adding the same topic
+    /// again with the same type is a no-op; with another type it is an error.
+    pub fn add_topic<T: RosMessage>(
+        &mut self,
+        topic: &str,
+        qos: &QosProfile,
+    ) -> Result<(), BagError> {
+        self.add_topic_raw(
+            topic,
+            T::TYPE_NAME,
+            T::SCHEMA_TEXT,
+            &schema::channel_metadata::<T>(qos),
+        )
+    }
+
+    /// Adds a topic whose type is known only by name, schema text and channel metadata (e.g.
+    /// copied from another recording). Messages for it are written with [`write_cdr`](Self::write_cdr).
+    pub fn add_topic_raw(
+        &mut self,
+        topic: &str,
+        type_name: &str,
+        schema_text: &str,
+        metadata: &BTreeMap<String, String>,
+    ) -> Result<(), BagError> {
+        if let Some(existing) = self.topics.get(topic) {
+            if existing.type_name == type_name {
+                return Ok(());
+            }
+            return Err(BagError::TopicTypeConflict {
+                topic: topic.to_string(),
+                registered: existing.type_name.clone(),
+                requested: type_name.to_string(),
+            });
+        }
+        let schema_id = self
+            .mcap
+            .add_schema(type_name, schema::SCHEMA_ENCODING, schema_text.as_bytes())
+            .map_err(self.mcap_error(format!("adding the schema of {type_name}")))?;
+        let channel_id = self
+            .mcap
+            .add_channel(schema_id, topic, schema::MESSAGE_ENCODING, metadata)
+            .map_err(self.mcap_error(format!("adding topic {topic}")))?;
+        self.topics.insert(
+            topic.to_string(),
+            Topic {
+                channel_id,
+                type_name: type_name.to_string(),
+                next_sequence: 1,
+            },
+        );
+        Ok(())
+    }
+
+    /// Writes `msg` on `topic` with log time = publish time = `stamp_ns` (nanoseconds since
+    /// the epoch, normally the message's header stamp). Adds the topic with the reliable
+    /// profile if it is new.
+    pub fn write<T: RosMessage>(
+        &mut self,
+        topic: &str,
+        msg: &T,
+        stamp_ns: u64,
+    ) -> Result<(), BagError> {
+        match self.topics.get(topic) {
+            Some(existing) if existing.type_name != T::TYPE_NAME => {
+                return Err(BagError::TopicTypeConflict {
+                    topic: topic.to_string(),
+                    registered: existing.type_name.clone(),
+                    requested: T::TYPE_NAME.to_string(),
+                });
+            }
+            Some(_) => {}
+            None => self.add_topic::<T>(topic, &QosProfile::RELIABLE)?,
+        }
+        let mut payload = std::mem::take(&mut self.payload);
+        payload.clear();
+        let encoded = msgs::encode_cdr_into(msg, &mut payload).map_err(|source| BagError::Cdr {
+            topic: topic.to_string(),
+            source,
+        });
+        let result = encoded.and_then(|()| self.write_cdr(topic, &payload, stamp_ns));
+        self.payload = payload;
+        result
+    }
+
+    /// Writes an already encoded CDR payload (encapsulation header included) on an added topic.
+    pub fn write_cdr(&mut self, topic: &str, cdr: &[u8], stamp_ns: u64) -> Result<(), BagError> {
+        let Some(entry) = self.topics.get_mut(topic) else {
+            return Err(BagError::UnknownTopic(topic.to_string()));
+        };
+        let header = MessageHeader {
+            channel_id: entry.channel_id,
+            sequence: entry.next_sequence,
+            log_time: stamp_ns,
+            publish_time: stamp_ns,
+        };
+        entry.next_sequence = entry.next_sequence.wrapping_add(1);
+        let context = format!("{}: writing a message on {topic}", self.name);
+        self.mcap
+            .write_to_known_channel(&header, cdr)
+            .map_err(|source| BagError::Mcap { context, source })?;
+        self.messages_written += 1;
+        Ok(())
+    }
+
+    /// Closes the current chunk (with its message indexes) and flushes the stream, so a crash
+    /// after this loses only messages written later. Never called by the writer itself: the
+    /// live node calls it on a timer, replay never does, which keeps replays deterministic.
+    pub fn flush(&mut self) -> Result<(), BagError> {
+        self.mcap
+            .flush()
+            .map_err(self.mcap_error("flushing".to_string()))
+    }
+
+    /// Messages written so far.
+    pub fn messages_written(&self) -> u64 {
+        self.messages_written
+    }
+
+    /// Writes the summary (schemas, channels, statistics, chunk indexes), footer and end magic,
+    /// flushes, and returns the stream.
+    pub fn finish(mut self) -> Result<W, BagError> {
+        self.mcap
+            .finish()
+            .map_err(self.mcap_error("writing the summary".to_string()))?;
+        let mut out = self.mcap.into_inner();
+        let name = std::mem::take(&mut self.name);
+        out.flush().map_err(|source| BagError::Mcap {
+            context: format!("{name}: flushing"),
+            source: source.into(),
+        })?;
+        Ok(out)
+    }
+}

@@ -1,0 +1,28 @@
+//! `hodyn recover IN.mcap OUT.mcap`: salvage a truncated recording into a complete file.
+
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+use anyhow::Context as _;
+
+/// Arguments of `hodyn recover`.
+#[derive(clap::Args, Debug)]
+pub struct RecoverArgs {
+    /// The (possibly truncated) recording to read.
+    pub input: PathBuf,
+    /// The complete MCAP file to write (must differ from the input).
+    pub output: PathBuf,
+}
+
+/// Runs `recover`; prints one summary line on stdout.
+pub fn run(args: &RecoverArgs) -> anyhow::Result<ExitCode> {
+    let report = hodyn::bag::recover(&args.input, &args.output).with_context(|| {
+        format!(
+            "recover {} → {}",
+            args.input.display(),
+            args.output.display()
+        )
+    })?;
+    println!("{report}; wrote {}", args.output.display());
+    Ok(ExitCode::SUCCESS)
+}
