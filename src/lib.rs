@@ -8,5 +8,8 @@ pub mod config;
 pub mod dynamics;
 pub mod pipeline;
 pub mod ros;
+pub mod bag;
+pub mod dynamics;
+pub mod msgs;
 pub mod spline;
 pub mod synth;

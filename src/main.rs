@@ -18,6 +18,8 @@ enum Command {
     Fit(cli::fit::FitArgs),
     /// Efforts Q, Q', Q'' and energies E0..E3 of one state (JSON in, JSON out).
     Dynamics(cli::dynamics::DynamicsArgs),
+    /// Salvage a truncated recording: every complete message into a complete MCAP file.
+    Recover(cli::recover::RecoverArgs),
 }
 
 fn main() -> ExitCode {
@@ -29,6 +31,7 @@ fn main() -> ExitCode {
     let result: anyhow::Result<ExitCode> = match cli.command {
         Command::Fit(args) => cli::fit::run(&args),
         Command::Dynamics(args) => cli::dynamics::run(args),
+        Command::Recover(args) => cli::recover::run(&args),
     };
     match result {
         Ok(code) => code,

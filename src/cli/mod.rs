@@ -3,3 +3,4 @@
 
 pub mod fit;
 pub mod dynamics;
+pub mod recover;
