@@ -1,10 +1,12 @@
 //! The smoothing spline one sample at a time, for a fixed λ per joint.
 //!
-//! Appending knot N makes knot N−1 interior and adds row N−1 to the pentadiagonal system
-//! B γ = Qᵀy. No earlier entry changes: column j of Q touches knots j−1..j+1 only, so the rows
-//! ≤ N−2 of B (which use h_0..h_{N−2}... plus, for B_{N−2,N−1} and B_{N−3,N−1}, the new
-//! column) and of Qᵀy (which use y_0..y_{N−1}) are final. Hence the banded LDLᵀ factor and the
-//! forward substitution L z = Qᵀy extend by one row in O(1) and never change afterwards.
+//! Appending knot N makes knot N−1 interior and adds row and column N−1 to the pentadiagonal
+//! system B γ = Qᵀy, B = R + λQᵀQ. No earlier entry changes: column j of Q touches knots
+//! j−1..j+1 only and row j of R intervals h_{j−1}, h_j, so the new column N−1 brings the new
+//! entries B_{N−1,N−1}, B_{N−2,N−1}, B_{N−3,N−1} (from h_{N−3}..h_{N−1}) and (Qᵀy)_{N−1} (from
+//! y_{N−2}..y_N), while rows ≤ N−2 of B and of Qᵀy involve only knots ≤ N−1 and are final.
+//! Hence the banded LDLᵀ factor and the forward substitution L z = Qᵀy extend by one row in
+//! O(1) and never change afterwards.
 //!
 //! Only the back substitution (from the newest knot down) changes with new data. The change
 //! δγ it causes in older knots obeys the homogeneous recurrence
@@ -21,9 +23,11 @@
 //!
 //! # Leading edge and lag
 //! The newest knot is a natural end (g'' = 0) like the batch spline, so the newest snaps are
-//! biased towards zero until a few cutoff periods of later samples have arrived: take output
-//! at a lag (at least until it is settled, or at a fixed lag of a few cutoff periods), not at
-//! the leading edge.
+//! biased towards zero until about one cutoff period of later samples has arrived: take output
+//! at a lag, not at the leading edge. Measured on the benchmark (30 Hz, automatic λ, f_c ≈ 5 Hz,
+//! test `streaming_leading_edge_bias_falls_with_lag`): snap rms error 32 % of peak at lag 0
+//! (the snap there is 0), 14–18 % at lag 1, 6–7 % at lag 2, 4–6 % at lag 5, then the batch
+//! level. Settled knots (bound ≤ 1e-10) lag by K ≈ 35–40 samples at that λ.
 //!
 //! # Choosing λ for streaming
 //! λ is fixed for the run. hodyn takes it from an initial block of samples with the batch rule
