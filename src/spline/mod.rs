@@ -22,3 +22,4 @@ pub use cubic::{AccelerationSpline, CubicConfig, InterpolatingSpline};
 pub use error::{SplineError, StreamError};
 pub use segment::{Basis, Derivatives, Segment};
 pub use stream::{QuinticStream, StreamConfig};
+pub mod smoothing;
