@@ -5,7 +5,7 @@
 #   2. hodyn_msgs built from msg/ with plain CMake + rosidl and installed into the venv prefix,
 #      so that `from hodyn_msgs.msg import JointAccelerations` works under tests/interop/env.sh.
 # Idempotent: stamp files inside the venv hold hashes of the inputs; a warm run only compares them.
-# Rebuilds the venv when requirements.txt or this script change, and hodyn_msgs when msg/ changes.
+# Rebuilds the venv when requirements.txt changes, and hodyn_msgs when msg/ or this script change.
 # Environment: HODYN_PYTHON (default python3; must be CPython 3.11, the ros-jazzy wheels are cp311).
 set -euo pipefail
 
@@ -15,12 +15,15 @@ venv="$here/.venv"
 build_dir="$here/build"
 python="${HODYN_PYTHON:-python3}"
 
-hash_files() { sha256sum "$@" | sha256sum | cut -d' ' -f1; }
+# Hash of files given relative to the repo root (so the hash does not depend on where it is cloned).
+hash_files() { (cd "$repo" && sha256sum "$@") | sha256sum | cut -d' ' -f1; }
 
-requirements_hash="$(hash_files "$here/requirements.txt" "$here/setup.sh")"
+# Bump venv_recipe when the venv step below changes (the package set lives in requirements.txt).
+venv_recipe=1
+requirements_hash="recipe$venv_recipe-$(hash_files tests/interop/requirements.txt)"
 # Every file of the interface package, in a stable order (a fresh clone has the same set).
 mapfile -t msg_files < <(cd "$repo" && find msg -type f | LC_ALL=C sort)
-msgs_hash="$(cd "$repo" && hash_files "${msg_files[@]}")-$requirements_hash"
+msgs_hash="$(hash_files "${msg_files[@]}" tests/interop/setup.sh)-$requirements_hash"
 
 stamp_requirements="$venv/.stamp-requirements"
 stamp_msgs="$venv/.stamp-hodyn-msgs"
@@ -77,12 +80,12 @@ cmake -S "$repo/msg" -B "$build_dir" \
     -DCMAKE_INSTALL_PREFIX="$venv" \
     -DPython3_EXECUTABLE="$venv/bin/python3" \
     -DBUILD_TESTING=OFF \
-    -DCMAKE_BUILD_TYPE=Release > "$build_dir.configure.log" 2>&1 ||
-    { tail -40 "$build_dir.configure.log" >&2; echo "setup.sh: configuring hodyn_msgs failed (log: $build_dir.configure.log)" >&2; exit 2; }
-cmake --build "$build_dir" -j "$jobs" > "$build_dir.build.log" 2>&1 ||
-    { grep -B2 -A8 -m5 -i 'error' "$build_dir.build.log" >&2; echo "setup.sh: building hodyn_msgs failed (log: $build_dir.build.log)" >&2; exit 2; }
-cmake --install "$build_dir" > "$build_dir.install.log" 2>&1 ||
-    { tail -20 "$build_dir.install.log" >&2; echo "setup.sh: installing hodyn_msgs failed" >&2; exit 2; }
+    -DCMAKE_BUILD_TYPE=Release > "$venv/hodyn_msgs-configure.log" 2>&1 ||
+    { tail -40 "$venv/hodyn_msgs-configure.log" >&2; echo "setup.sh: configuring hodyn_msgs failed (log: $venv/hodyn_msgs-configure.log)" >&2; exit 2; }
+cmake --build "$build_dir" -j "$jobs" > "$venv/hodyn_msgs-build.log" 2>&1 ||
+    { grep -B2 -A8 -m5 -i 'error' "$venv/hodyn_msgs-build.log" >&2; echo "setup.sh: building hodyn_msgs failed (log: $venv/hodyn_msgs-build.log)" >&2; exit 2; }
+cmake --install "$build_dir" > "$venv/hodyn_msgs-install.log" 2>&1 ||
+    { tail -20 "$venv/hodyn_msgs-install.log" >&2; echo "setup.sh: installing hodyn_msgs failed" >&2; exit 2; }
 python -c 'from hodyn_msgs.msg import JointAccelerations; from hodyn_msgs.srv import Evaluate' ||
     { echo "setup.sh: hodyn_msgs built but does not import" >&2; exit 2; }
 echo "$msgs_hash" > "$stamp_msgs"

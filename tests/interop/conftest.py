@@ -1,0 +1,75 @@
+"""Shared fixtures of the interop suite (run it with tests/interop/run.sh, which sets up the venv,
+builds the binary and exports HODYN_BIN)."""
+
+import json
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+# Network rule (DESIGN.md §6), enforced here too so that a hand-run `pytest` under env.sh cannot
+# start an rclpy participant that discovers beyond this machine. Must precede any rclpy import.
+os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
+os.environ.setdefault("ROS_DOMAIN_ID", str(os.getpid() % 100 + 1))
+
+INTEROP_DIR = Path(__file__).resolve().parent
+REPO_ROOT = INTEROP_DIR.parent.parent
+
+
+def venv_prefix() -> Path:
+    """The venv prefix: where the ros-jazzy wheels and hodyn_msgs are installed (AMENT_PREFIX_PATH)."""
+    return Path(sys.prefix)
+
+
+def site_packages() -> Path:
+    return venv_prefix() / "lib" / f"python{sys.version_info.major}.{sys.version_info.minor}" / "site-packages"
+
+
+def example_robot_data_dir() -> Path:
+    """Robot descriptions of the PyPI package example-robot-data (a cmeel package: no Python module)."""
+    robots = site_packages() / "cmeel.prefix" / "share" / "example-robot-data" / "robots"
+    if not robots.is_dir():
+        raise FileNotFoundError(f"example-robot-data robots not found at {robots} (run tests/interop/setup.sh)")
+    return robots
+
+
+@pytest.fixture(scope="session")
+def robots_dir() -> Path:
+    return example_robot_data_dir()
+
+
+@pytest.fixture(scope="session")
+def hodyn_bin() -> Path:
+    """The hodyn binary that run.sh built (HODYN_BIN). Missing → the test errors, never skips."""
+    value = os.environ.get("HODYN_BIN")
+    if not value:
+        raise RuntimeError("HODYN_BIN is not set: run the suite with tests/interop/run.sh")
+    path = Path(value)
+    if not os.access(path, os.X_OK):
+        raise RuntimeError(f"HODYN_BIN={path} is not an executable file")
+    return path
+
+
+def run_hodyn(hodyn_bin: Path, *args: str, timeout: float = 60.0) -> subprocess.CompletedProcess:
+    return subprocess.run(
+        [str(hodyn_bin), *args], capture_output=True, text=True, timeout=timeout, check=False
+    )
+
+
+def hodyn_has_subcommand(hodyn_bin: Path, name: str) -> bool:
+    """Whether the binary knows subcommand `name` (clap answers `--help` with exit 0 if it does)."""
+    return run_hodyn(hodyn_bin, name, "--help", timeout=20.0).returncode == 0
+
+
+def hodyn_json(hodyn_bin: Path, *args: str) -> dict:
+    done = run_hodyn(hodyn_bin, *args)
+    if done.returncode != 0:
+        raise AssertionError(
+            f"hodyn {' '.join(args)} exited {done.returncode}: {done.stderr.strip()[:2000]}"
+        )
+    try:
+        return json.loads(done.stdout)
+    except json.JSONDecodeError as err:
+        raise AssertionError(f"hodyn {' '.join(args)} printed no JSON ({err}): {done.stdout[:500]!r}") from err

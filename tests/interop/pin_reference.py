@@ -1,0 +1,177 @@
+"""Reference dynamics from Pinocchio (PyPI `pin`), for comparison with `hodyn dynamics`.
+
+Everything here is in the joint order the caller gives (hodyn's `--joints`), never Pinocchio's
+internal order. Joints of the URDF that are not listed are locked at 0 (as hodyn does), with
+`buildReducedModel`, which merges the locked bodies' inertia into their parents.
+
+Time derivatives of the joint torques along the polynomial path
+    q(t) = q + q' t + q'' t²/2 + q''' t³/6 + q'''' t⁴/24:
+  Q   = rnea(q, q', q'')
+  Q'  = ∂Q/∂q·q' + ∂Q/∂v·q'' + ∂Q/∂a·q'''   (computeRNEADerivatives, exact)
+  Q'' = d/dt Q'(t) at t = 0, by Richardson extrapolation of central differences of the exact Q'(t).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+import pinocchio as pin
+
+
+@dataclass(frozen=True)
+class JointState:
+    """q and its first four time derivatives, in the caller's joint order."""
+
+    q: np.ndarray
+    qd: np.ndarray
+    qdd: np.ndarray
+    qddd: np.ndarray
+    qdddd: np.ndarray
+
+    def along_path(self, t: float) -> JointState:
+        """The state at time t on the quartic path through (q, ..., q'''') at t = 0."""
+        return JointState(
+            q=self.q + self.qd * t + self.qdd * t**2 / 2 + self.qddd * t**3 / 6 + self.qdddd * t**4 / 24,
+            qd=self.qd + self.qdd * t + self.qddd * t**2 / 2 + self.qdddd * t**3 / 6,
+            qdd=self.qdd + self.qddd * t + self.qdddd * t**2 / 2,
+            qddd=self.qddd + self.qdddd * t,
+            qdddd=self.qdddd,
+        )
+
+    def to_json(self, names: list[str]) -> dict:
+        """The `hodyn dynamics --state` document (DESIGN.md §4)."""
+        return {
+            "name": list(names),
+            "q": self.q.tolist(),
+            "qd": self.qd.tolist(),
+            "qdd": self.qdd.tolist(),
+            "qddd": self.qddd.tolist(),
+            "qdddd": self.qdddd.tolist(),
+        }
+
+
+class PinocchioArm:
+    def __init__(self, urdf: Path, joint_names: list[str]):
+        full = pin.buildModelFromUrdf(str(urdf))
+        movable = [full.names[j] for j in range(1, full.njoints)]
+        unknown = [n for n in joint_names if n not in movable]
+        if unknown:
+            raise ValueError(f"{urdf}: joints {unknown} not among the movable joints {movable}")
+        locked_ids = [full.getJointId(n) for n in movable if n not in joint_names]
+        # Neutral = 0 for revolute/prismatic and angle 0 (cos 1, sin 0) for continuous joints.
+        self.model = pin.buildReducedModel(full, locked_ids, pin.neutral(full))
+        self.data = self.model.createData()
+        self.joint_names = list(joint_names)
+        self.joint_ids = [self.model.getJointId(n) for n in joint_names]
+        for name, jid in zip(joint_names, self.joint_ids):
+            if self.model.joints[jid].nv != 1:
+                raise ValueError(f"{urdf}: joint {name} has nv={self.model.joints[jid].nv}, expected 1")
+        if sorted(self.model.joints[j].idx_v for j in self.joint_ids) != list(range(self.model.nv)):
+            raise ValueError(f"{urdf}: the listed joints do not cover the reduced model's {self.model.nv} dofs")
+        self.idx_v = np.array([self.model.joints[j].idx_v for j in self.joint_ids])
+
+    # --- conversions between the caller's joint order and Pinocchio's vectors ---
+
+    def configuration(self, angles: np.ndarray) -> np.ndarray:
+        q = pin.neutral(self.model)
+        for jid, x in zip(self.joint_ids, angles):
+            joint = self.model.joints[jid]
+            if joint.nq == 1:
+                q[joint.idx_q] = x
+            elif joint.nq == 2:  # continuous joint: (cos, sin) of the angle
+                q[joint.idx_q] = np.cos(x)
+                q[joint.idx_q + 1] = np.sin(x)
+            else:
+                raise ValueError(f"joint {self.model.names[jid]} has nq={joint.nq}")
+        return q
+
+    def tangent(self, values: np.ndarray) -> np.ndarray:
+        v = np.zeros(self.model.nv)
+        v[self.idx_v] = values
+        return v
+
+    def from_tangent(self, v: np.ndarray) -> np.ndarray:
+        return np.array(v[self.idx_v], dtype=float)
+
+    def from_tangent_limits(self, which: str) -> np.ndarray:
+        """Position limits ("lower" or "upper") per listed joint; ∓π for continuous joints."""
+        limits = self.model.lowerPositionLimit if which == "lower" else self.model.upperPositionLimit
+        out = []
+        for jid in self.joint_ids:
+            joint = self.model.joints[jid]
+            out.append(limits[joint.idx_q] if joint.nq == 1 else (-np.pi if which == "lower" else np.pi))
+        return np.array(out, dtype=float)
+
+    # --- reference values ---
+
+    def torque(self, s: JointState) -> np.ndarray:
+        """Q = M(q) q'' + C(q, q') q' + g(q) with the model's gravity."""
+        tau = pin.rnea(self.model, self.data, self.configuration(s.q), self.tangent(s.qd), self.tangent(s.qdd))
+        return self.from_tangent(tau.copy())
+
+    def torque_first_derivative(self, s: JointState) -> np.ndarray:
+        """Q' by the chain rule through Pinocchio's analytical RNEA derivatives."""
+        v, a, j = self.tangent(s.qd), self.tangent(s.qdd), self.tangent(s.qddd)
+        dtau_dq, dtau_dv, dtau_da = pin.computeRNEADerivatives(
+            self.model, self.data, self.configuration(s.q), v, a
+        )
+        # The returned arrays are views into self.data: copy before the next call overwrites them.
+        dtau_dq, dtau_dv = np.array(dtau_dq, copy=True), np.array(dtau_dv, copy=True)
+        # dtau_da is data.M, of which Pinocchio fills only the upper triangle: symmetrize.
+        mass = np.triu(np.array(dtau_da, copy=True))
+        mass = mass + np.triu(mass, 1).T
+        return self.from_tangent(dtau_dq @ v + dtau_dv @ a + mass @ j)
+
+    def torque_second_derivative(self, s: JointState, h: float) -> tuple[np.ndarray, np.ndarray]:
+        """Q'' = d/dt Q'(t) at 0, and an estimate of its error.
+
+        Central differences D(h) = (Q'(h) − Q'(−h)) / 2h have error c₂h² + c₄h⁴ + …; Richardson
+        R(h) = (4 D(h/2) − D(h)) / 3 removes the h² term, leaving O(h⁴) plus rounding
+        ~ ε·|Q'|/h. The error estimate is |R(h) − R(2h)| (the O(h⁴) term shrinks 16× from 2h to h,
+        so R(2h) − R(h) ≈ 15/16 of R(2h)'s error, a safe bound for R(h)'s).
+        """
+
+        def central(step: float) -> np.ndarray:
+            ahead = self.torque_first_derivative(s.along_path(step))
+            behind = self.torque_first_derivative(s.along_path(-step))
+            return (ahead - behind) / (2 * step)
+
+        def richardson(step: float) -> np.ndarray:
+            return (4 * central(step / 2) - central(step)) / 3
+
+        value = richardson(h)
+        return value, np.abs(value - richardson(2 * h))
+
+    def torque_first_derivative_numeric(self, s: JointState, h: float) -> tuple[np.ndarray, np.ndarray]:
+        """Q' by Richardson-extrapolated central differences of Q(t) along the path (a self-check of
+        the chain rule and of the path conventions above), with an error estimate as above."""
+
+        def central(step: float) -> np.ndarray:
+            return (self.torque(s.along_path(step)) - self.torque(s.along_path(-step))) / (2 * step)
+
+        def richardson(step: float) -> np.ndarray:
+            return (4 * central(step / 2) - central(step)) / 3
+
+        value = richardson(h)
+        return value, np.abs(value - richardson(2 * h))
+
+    def kinetic_energy(self, s: JointState) -> float:
+        """E^(0) = ½ q'ᵀ M(q) q'."""
+        return float(pin.computeKineticEnergy(self.model, self.data, self.configuration(s.q), self.tangent(s.qd)))
+
+    def kinetic_energy_per_body(self, s: JointState) -> dict[int, float]:
+        """½ vᵀ I v of each moving body (a joint's body, with every link rigidly attached to it)."""
+        pin.forwardKinematics(self.model, self.data, self.configuration(s.q), self.tangent(s.qd))
+        energies = {}
+        for jid in range(1, self.model.njoints):
+            twist = self.data.v[jid].vector  # body frame (linear; angular)
+            energies[jid] = float(0.5 * twist @ self.model.inertias[jid].matrix() @ twist)
+        return energies
+
+    def body_of_link(self, link: str) -> int:
+        """The joint (0 = fixed world) whose body carries URDF link `link` after fixed-joint merging."""
+        if not self.model.existFrame(link, pin.BODY):
+            raise KeyError(f"no link {link!r} in the Pinocchio model")
+        return int(self.model.frames[self.model.getFrameId(link, pin.BODY)].parentJoint)
