@@ -67,7 +67,7 @@ def assert_close(actual, expected, rel: float, what: str, floor: float = 1.0, na
     worst = int(np.argmax(error))
     label = names[worst] if names is not None else worst
     assert error[worst] <= rel * scale, (
-        f"{what}: |Δ| = {error[worst]:.3e} at {label} (hodyn {actual[worst]!r}, reference {expected[worst]!r}) "
+        f"{what}: |Δ| = {error[worst]:.3e} at {label} (hodyn {float(actual[worst])!r}, reference {float(expected[worst])!r}) "
         f"> {rel:g} × scale {scale:.4g}"
     )
 
