@@ -58,11 +58,6 @@ def run_hodyn(hodyn_bin: Path, *args: str, timeout: float = 60.0) -> subprocess.
     )
 
 
-def hodyn_has_subcommand(hodyn_bin: Path, name: str) -> bool:
-    """Whether the binary knows subcommand `name` (clap answers `--help` with exit 0 if it does)."""
-    return run_hodyn(hodyn_bin, name, "--help", timeout=20.0).returncode == 0
-
-
 def hodyn_json(hodyn_bin: Path, *args: str) -> dict:
     done = run_hodyn(hodyn_bin, *args)
     if done.returncode != 0:

@@ -21,11 +21,15 @@ echo "interop: cargo build --release --locked"
 cargo build --release --locked --quiet
 target_dir="${CARGO_TARGET_DIR:-$repo/target}"
 case "$target_dir" in /*) ;; *) target_dir="$repo/$target_dir" ;; esac
-export HODYN_BIN="$target_dir/release/hodyn"
-if [ ! -x "$HODYN_BIN" ]; then
-    echo "interop: no binary at $HODYN_BIN after cargo build" >&2
+built_bin="$target_dir/release/hodyn"
+if [ ! -x "$built_bin" ]; then
+    echo "interop: no binary at $built_bin after cargo build" >&2
     exit 2
 fi
+# A private copy, taken right after the build: with a target dir shared between worktrees
+# (CARGO_TARGET_DIR), another checkout's build may replace release/hodyn while the tests run.
+export HODYN_BIN="$here/.venv/hodyn-under-test"
+cp "$built_bin" "$HODYN_BIN.tmp" && mv -f "$HODYN_BIN.tmp" "$HODYN_BIN"
 
 export ROS_DOMAIN_ID="${ROS_DOMAIN_ID:-$(( $$ % 100 + 1 ))}"
 # shellcheck source=env.sh

@@ -19,7 +19,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from conftest import example_robot_data_dir, hodyn_has_subcommand, hodyn_json
+from conftest import example_robot_data_dir, hodyn_json
 from pin_reference import JointState, PinocchioArm
 
 SEED = 20261214
@@ -109,8 +109,6 @@ def case(request) -> Case:
 @pytest.fixture(scope="module")
 def hodyn_outputs(case: Case, hodyn_bin: Path, tmp_path_factory) -> list[dict]:
     """`hodyn dynamics` on every state of the case (default gravity, like Pinocchio's)."""
-    if not hodyn_has_subcommand(hodyn_bin, "dynamics"):
-        pytest.skip(f"{hodyn_bin} has no `dynamics` subcommand yet (issue 3): hodyn-side checks NOT run")
     folder = tmp_path_factory.mktemp(f"states-{case.key}")
     outputs = []
     for index, state in enumerate(case.states):
