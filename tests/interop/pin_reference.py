@@ -170,8 +170,74 @@ class PinocchioArm:
             energies[jid] = float(0.5 * twist @ self.model.inertias[jid].matrix() @ twist)
         return energies
 
+    def _body_second_derivatives(self, s: JointState) -> dict[int, tuple[np.ndarray, np.ndarray]]:
+        """Per moving body: c̈ (world COM acceleration) and R̈ (world rotation's 2nd derivative),
+        exact, from Pinocchio's body velocities and spatial accelerations (body frame)."""
+        pin.forwardKinematics(
+            self.model, self.data, self.configuration(s.q), self.tangent(s.qd), self.tangent(s.qdd)
+        )
+        out = {}
+        for jid in range(1, self.model.njoints):
+            rotation = self.data.oMi[jid].rotation
+            twist, spatial_acc = self.data.v[jid], self.data.a[jid]
+            com = self.model.inertias[jid].lever
+            omega, alpha = twist.angular, spatial_acc.angular
+            com_velocity = twist.linear + np.cross(omega, com)
+            # Classical acceleration of the COM from the spatial acceleration at the body origin.
+            com_acc = spatial_acc.linear + np.cross(alpha, com) + np.cross(omega, com_velocity)
+            # R' = R ω̂ (body ω) ⇒ R'' = R (α̂ + ω̂²).
+            rotation_dd = rotation @ (_hat(alpha) + _hat(omega) @ _hat(omega))
+            out[jid] = (rotation @ com_acc, rotation_dd)
+        return out
+
+    def _body_energy(self, jid: int, com_derivative: np.ndarray, rotation_derivative: np.ndarray) -> float:
+        """½ [M |c^(k)|² + tr(R^(k) Ip R^(k)ᵀ)], Ip = ½ tr(I) 1 − I about the COM (DESIGN.md §2)."""
+        inertia = self.model.inertias[jid]
+        rotational = inertia.inertia
+        planar = 0.5 * np.trace(rotational) * np.eye(3) - rotational
+        return float(
+            0.5 * (inertia.mass * com_derivative @ com_derivative
+                   + np.trace(rotation_derivative @ planar @ rotation_derivative.T))
+        )
+
+    def acceleration_energy_per_body(self, s: JointState, order: int, h: float) -> tuple[dict[int, float], float]:
+        """E^(order) per moving body for order 1, 2, 3, and an error estimate of their sum.
+
+        Order 1 is exact (c̈, R̈ from Pinocchio; estimate 0). Orders 2 and 3 need c''', R''' and
+        c'''', R'''': first and second time derivatives of the exact c̈(t), R̈(t) along the path,
+        by Richardson-extrapolated central differences (error O(h⁴) + rounding; the estimate is
+        |E(h) − E(2h)| as for Q'')."""
+        if order == 1:
+            exact = self._body_second_derivatives(s)
+            return {j: self._body_energy(j, *exact[j]) for j in exact}, 0.0
+        if order not in (2, 3):
+            raise ValueError(f"order {order} not in 1..3")
+
+        def central(step: float) -> dict[int, tuple[np.ndarray, np.ndarray]]:
+            ahead = self._body_second_derivatives(s.along_path(step))
+            behind = self._body_second_derivatives(s.along_path(-step))
+            if order == 2:
+                return {j: tuple((ahead[j][k] - behind[j][k]) / (2 * step) for k in (0, 1)) for j in ahead}
+            middle = self._body_second_derivatives(s)
+            return {
+                j: tuple((ahead[j][k] - 2 * middle[j][k] + behind[j][k]) / step**2 for k in (0, 1)) for j in ahead
+            }
+
+        def richardson(step: float) -> dict[int, float]:
+            coarse, fine = central(step), central(step / 2)
+            derivatives = {j: tuple((4 * fine[j][k] - coarse[j][k]) / 3 for k in (0, 1)) for j in coarse}
+            return {j: self._body_energy(j, *derivatives[j]) for j in derivatives}
+
+        value = richardson(h)
+        return value, abs(sum(value.values()) - sum(richardson(2 * h).values()))
+
     def body_of_link(self, link: str) -> int:
         """The joint (0 = fixed world) whose body carries URDF link `link` after fixed-joint merging."""
         if not self.model.existFrame(link, pin.BODY):
             raise KeyError(f"no link {link!r} in the Pinocchio model")
         return int(self.model.frames[self.model.getFrameId(link, pin.BODY)].parentJoint)
+
+
+def _hat(w: np.ndarray) -> np.ndarray:
+    """The cross-product matrix: _hat(w) @ x == np.cross(w, x)."""
+    return np.array([[0.0, -w[2], w[1]], [w[2], 0.0, -w[0]], [-w[1], w[0], 0.0]])

@@ -7,7 +7,12 @@ Per robot, 20 random states (fixed seed) of (q, q', q'', q''', q''''):
   Q'           vs computeRNEADerivatives and the chain rule       ≤ 1e-9 relative
   Q''          vs Richardson extrapolation of the exact Q'(t)     ≤ 1e-7 relative
   E^(0)        vs computeKineticEnergy (and per body)             ≤ 1e-10 relative
-Tolerances are the issue's. "Relative" is against the largest magnitude of the reference vector
+and beyond the issue, the acceleration energies from Pinocchio's body kinematics:
+  E^(1)        exact, from c̈ and R̈ of every body (and per body)  ≤ 1e-10 relative
+  E^(2), E^(3) Richardson derivatives of the exact c̈(t), R̈(t)     ≤ 1e-7 relative
+Tolerances of Q, Q', Q'', E^(0) are the issue's; E^(1) takes E^(0)'s (both are exact sums of
+squares of exact kinematics), E^(2) and E^(3) take the one of Q'' (all three are Richardson
+references). "Relative" is against the largest magnitude of the reference vector
 (see assert_close) with a floor of 1 unit.
 """
 
@@ -47,6 +52,11 @@ TOL_Q = 1e-9  # issue 3
 TOL_QD = 1e-9  # issue 3
 TOL_QDD = 1e-7  # issue 3
 TOL_E0 = 1e-10  # issue 3
+TOL_E1 = 1e-10  # exact reference, like E^(0)
+TOL_E23 = 1e-7  # Richardson references, like Q''
+# Richardson steps of the E^(2) (first difference) and E^(3) (second difference) references;
+# error estimates measured ≤ 3e-11 and ≤ 4e-10 relative (E^(3) is rounding-limited at 1e-3).
+ENERGY_STEP = {2: 5e-4, 3: 1e-3}
 
 
 def assert_close(actual, expected, rel: float, what: str, floor: float = 1.0, names=None) -> None:
@@ -152,6 +162,19 @@ def test_reference_second_derivative_converged(case: Case):
         )
 
 
+def test_reference_energies_converged(case: Case):
+    """The Richardson E^(2), E^(3) references are accurate to ≤ 1 % of their tolerance."""
+    for index, state in enumerate(case.states):
+        first_order, _ = case.arm.acceleration_energy_per_body(state, 1, 0.0)
+        assert all(value >= 0.0 for value in first_order.values())
+        for order, step in ENERGY_STEP.items():
+            per_body, estimate = case.arm.acceleration_energy_per_body(state, order, step)
+            total = sum(per_body.values())
+            assert estimate <= 0.01 * TOL_E23 * total, (
+                f"{case.key} state {index}: E^({order}) reference error estimate {estimate:.3e} of {total:.4g}"
+            )
+
+
 # --- hodyn against the reference ---
 
 
@@ -211,3 +234,35 @@ def test_kinetic_energy_per_body(case: Case, hodyn_outputs):
             names=[case.arm.model.names[b] for b in bodies],
         )
         assert_close(sum(per_link[link][0] for link in per_link), out["energy"][0], 1e-12, "sum of per-link E0")
+
+
+def test_acceleration_energies(case: Case, hodyn_outputs):
+    for index, (state, out) in enumerate(zip(case.states, hodyn_outputs)):
+        first_order, _ = case.arm.acceleration_energy_per_body(state, 1, 0.0)
+        assert_close(out["energy"][1], sum(first_order.values()), TOL_E1, f"{case.key} state {index}: E^(1)")
+        for order, step in ENERGY_STEP.items():
+            per_body, _ = case.arm.acceleration_energy_per_body(state, order, step)
+            assert_close(
+                out["energy"][order], sum(per_body.values()), TOL_E23, f"{case.key} state {index}: E^({order})"
+            )
+
+
+def test_first_order_energy_per_body(case: Case, hodyn_outputs):
+    """Per-link E^(1), grouped by moving body as for E^(0), against the exact reference."""
+    for index, (state, out) in enumerate(zip(case.states, hodyn_outputs)):
+        reference, _ = case.arm.acceleration_energy_per_body(state, 1, 0.0)
+        summed = {body: 0.0 for body in reference}
+        for link, energies in out["energy_per_link"].items():
+            body = case.arm.body_of_link(link)
+            if body == 0:
+                assert energies[1] == 0.0, f"{case.key} state {index}: fixed link {link} has E1 {energies[1]}"
+            else:
+                summed[body] += energies[1]
+        bodies = sorted(reference)
+        assert_close(
+            [summed[b] for b in bodies],
+            [reference[b] for b in bodies],
+            TOL_E1,
+            f"{case.key} state {index}: E^(1) per body",
+            names=[case.arm.model.names[b] for b in bodies],
+        )
