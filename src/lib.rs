@@ -4,12 +4,11 @@
 //! [`pipeline`] turns samples into output messages using message stamps only; the adapters
 //! (`bag`, `ros`, the CLI in `main.rs`) sit around it.
 
+pub mod bag;
 pub mod config;
 pub mod dynamics;
+pub mod msgs;
 pub mod pipeline;
 pub mod ros;
-pub mod bag;
-pub mod dynamics;
-pub mod msgs;
 pub mod spline;
 pub mod synth;

@@ -14,6 +14,7 @@ pub mod boundary;
 pub mod cubic;
 pub mod error;
 pub mod segment;
+pub mod smoothing;
 pub mod stream;
 
 pub use batch::{BatchConfig, QuinticSpline};
@@ -22,4 +23,3 @@ pub use cubic::{AccelerationSpline, CubicConfig, InterpolatingSpline};
 pub use error::{SplineError, StreamError};
 pub use segment::{Basis, Derivatives, Segment};
 pub use stream::{QuinticStream, StreamConfig};
-pub mod smoothing;
