@@ -210,30 +210,37 @@ def test_kinetic_energy(case: Case, hodyn_outputs):
         assert_close(energy[0], case.arm.kinetic_energy(state), TOL_E0, f"{case.key} state {index}: E^(0)")
 
 
+def assert_per_body(case: Case, index: int, out: dict, order: int, reference: dict[int, float], rel: float) -> None:
+    """hodyn's per-link E^(order), summed over the links rigidly attached to each moving body (so
+    it holds whether hodyn lists merged fixed links separately or not), against the reference per
+    body; links fixed to the world must have exactly 0."""
+    per_link = out["energy_per_link"]
+    assert per_link, f"{case.key} state {index}: empty energy_per_link"
+    summed = {body: 0.0 for body in reference}
+    for link, energies in per_link.items():
+        assert len(energies) == 4, f"{case.key} state {index}: energy_per_link[{link}] = {energies}"
+        body = case.arm.body_of_link(link)
+        if body == 0:
+            assert energies[order] == 0.0, f"{case.key} state {index}: fixed link {link} has E{order} {energies[order]}"
+        else:
+            summed[body] += energies[order]
+    bodies = sorted(reference)
+    assert_close(
+        [summed[b] for b in bodies],
+        [reference[b] for b in bodies],
+        rel,
+        f"{case.key} state {index}: E^({order}) per body",
+        names=[case.arm.model.names[b] for b in bodies],
+    )
+    # The total is the sum of the parts (to rounding: 1e-12 relative for a ≤ 20-term sum).
+    total = sum(energies[order] for energies in per_link.values())
+    assert_close(total, out["energy"][order], 1e-12, f"{case.key} state {index}: sum of per-link E{order}")
+
+
 def test_kinetic_energy_per_body(case: Case, hodyn_outputs):
-    """Per-link E^(0), summed over the links rigidly attached to each moving body (so it holds
-    whether hodyn lists merged fixed links separately or not), against ½ vᵀ I v per body."""
+    """Per-link E^(0) against ½ vᵀ I v per body."""
     for index, (state, out) in enumerate(zip(case.states, hodyn_outputs)):
-        per_link = out["energy_per_link"]
-        assert per_link, f"{case.key} state {index}: empty energy_per_link"
-        reference = case.arm.kinetic_energy_per_body(state)
-        summed = {body: 0.0 for body in reference}
-        for link, energies in per_link.items():
-            assert len(energies) == 4, f"{case.key} state {index}: energy_per_link[{link}] = {energies}"
-            body = case.arm.body_of_link(link)
-            if body == 0:
-                assert energies[0] == 0.0, f"{case.key} state {index}: fixed link {link} has E0 {energies[0]}"
-            else:
-                summed[body] += energies[0]
-        bodies = sorted(reference)
-        assert_close(
-            [summed[b] for b in bodies],
-            [reference[b] for b in bodies],
-            TOL_E0,
-            f"{case.key} state {index}: E^(0) per body",
-            names=[case.arm.model.names[b] for b in bodies],
-        )
-        assert_close(sum(per_link[link][0] for link in per_link), out["energy"][0], 1e-12, "sum of per-link E0")
+        assert_per_body(case, index, out, 0, case.arm.kinetic_energy_per_body(state), TOL_E0)
 
 
 def test_acceleration_energies(case: Case, hodyn_outputs):
@@ -248,21 +255,7 @@ def test_acceleration_energies(case: Case, hodyn_outputs):
 
 
 def test_first_order_energy_per_body(case: Case, hodyn_outputs):
-    """Per-link E^(1), grouped by moving body as for E^(0), against the exact reference."""
+    """Per-link E^(1) against the exact reference per body."""
     for index, (state, out) in enumerate(zip(case.states, hodyn_outputs)):
         reference, _ = case.arm.acceleration_energy_per_body(state, 1, 0.0)
-        summed = {body: 0.0 for body in reference}
-        for link, energies in out["energy_per_link"].items():
-            body = case.arm.body_of_link(link)
-            if body == 0:
-                assert energies[1] == 0.0, f"{case.key} state {index}: fixed link {link} has E1 {energies[1]}"
-            else:
-                summed[body] += energies[1]
-        bodies = sorted(reference)
-        assert_close(
-            [summed[b] for b in bodies],
-            [reference[b] for b in bodies],
-            TOL_E1,
-            f"{case.key} state {index}: E^(1) per body",
-            names=[case.arm.model.names[b] for b in bodies],
-        )
+        assert_per_body(case, index, out, 1, reference, TOL_E1)
