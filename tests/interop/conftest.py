@@ -68,3 +68,38 @@ def hodyn_json(hodyn_bin: Path, *args: str) -> dict:
         return json.loads(done.stdout)
     except json.JSONDecodeError as err:
         raise AssertionError(f"hodyn {' '.join(args)} printed no JSON ({err}): {done.stdout[:500]!r}") from err
+
+
+@pytest.fixture
+def rclpy_contexts():
+    """Factory of fresh rclpy contexts (each its own DDS participant: Fast DDS, localhost-only
+    discovery, this run's ROS_DOMAIN_ID), all shut down after the test."""
+    import rclpy
+    from rclpy.context import Context
+
+    assert os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] == "LOCALHOST"
+    made = []
+
+    def make() -> Context:
+        context = Context()
+        rclpy.init(context=context)
+        made.append(context)
+        return context
+
+    yield make
+    for context in made:
+        context.try_shutdown()
+
+
+def spin_until(executors, done, timeout_s: float, step_s: float = 0.02, every=None) -> bool:
+    """Spin the executors until done() or timeout_s (monotonic) elapses; call every() (e.g. a
+    publish) before each round. Returns done()."""
+    import time
+
+    deadline = time.monotonic() + timeout_s
+    while not done() and time.monotonic() < deadline:
+        if every is not None:
+            every()
+        for executor in executors:
+            executor.spin_once(timeout_sec=step_s)
+    return done()

@@ -15,7 +15,7 @@ from pathlib import Path
 import pytest
 
 import extract_type_hashes
-from conftest import INTEROP_DIR, REPO_ROOT, venv_prefix
+from conftest import INTEROP_DIR, REPO_ROOT, spin_until, venv_prefix
 
 # The contract of DESIGN.md §4, in rosidl's spelling (get_fields_and_field_types()).
 SEQ_F64, SEQ_STR = "sequence<double>", "sequence<string>"
@@ -113,12 +113,10 @@ def test_msg_texts_installed_beside_hashes():
     assert installed == (REPO_ROOT / "msg" / "msg" / "JointAccelerations.msg").read_text()
 
 
-def test_publish_subscribe_between_two_rclpy_participants():
+def test_publish_subscribe_between_two_rclpy_participants(rclpy_contexts):
     """A JointAccelerations sent by one rclpy context (own DDS participant) arrives intact in
     another, with localhost-only discovery. Bounded: gives up after 10 s."""
-    assert os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] == "LOCALHOST"
     import rclpy
-    from rclpy.context import Context
     from rclpy.executors import SingleThreadedExecutor
     from rclpy.qos import QoSProfile, ReliabilityPolicy
 
@@ -126,43 +124,37 @@ def test_publish_subscribe_between_two_rclpy_participants():
 
     qos = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
     topic = f"interop_smoke_{os.getpid()}"
-    contexts = [Context(), Context()]
-    for context in contexts:
-        rclpy.init(context=context)
+    talker_context, listener_context = rclpy_contexts(), rclpy_contexts()
+    talker = rclpy.create_node("interop_talker", context=talker_context)
+    listener = rclpy.create_node("interop_listener", context=listener_context)
+    publisher = talker.create_publisher(JointAccelerations, topic, qos)
     received = []
-    try:
-        talker = rclpy.create_node("interop_talker", context=contexts[0])
-        listener = rclpy.create_node("interop_listener", context=contexts[1])
-        publisher = talker.create_publisher(JointAccelerations, topic, qos)
-        listener.create_subscription(JointAccelerations, topic, received.append, qos)
-        executors = [SingleThreadedExecutor(context=c) for c in contexts]
-        executors[0].add_node(talker)
-        executors[1].add_node(listener)
+    listener.create_subscription(JointAccelerations, topic, received.append, qos)
+    executors = [SingleThreadedExecutor(context=talker_context), SingleThreadedExecutor(context=listener_context)]
+    executors[0].add_node(talker)
+    executors[1].add_node(listener)
 
-        sent = JointAccelerations()
-        sent.header.stamp.sec, sent.header.stamp.nanosec = 1234, 567_890_123
-        sent.header.frame_id = "base_link"
-        sent.name = ["joint_a", "joint_b", "joint_ç"]  # non-ASCII survives CDR strings
-        sent.acceleration = [1.5, -2.25e-300, 6.02e23]
+    sent = JointAccelerations()
+    sent.header.stamp.sec, sent.header.stamp.nanosec = 1234, 567_890_123
+    sent.header.frame_id = "base_link"
+    sent.name = ["joint_a", "joint_b", "joint_ç"]  # non-ASCII survives CDR strings
+    sent.acceleration = [1.5, -2.25e-300, 6.02e23]
+    last_publish = [0.0]
 
-        deadline = time.monotonic() + 10.0
-        next_publish = 0.0
-        while not received and time.monotonic() < deadline:
-            if time.monotonic() >= next_publish:
-                publisher.publish(sent)
-                next_publish = time.monotonic() + 0.1
-            for executor in executors:
-                executor.spin_once(timeout_sec=0.02)
-        assert received, "no JointAccelerations received within 10 s"
-        got = received[0]
-        assert (got.header.stamp.sec, got.header.stamp.nanosec) == (1234, 567_890_123)
-        assert got.header.frame_id == "base_link"
-        assert list(got.name) == ["joint_a", "joint_b", "joint_ç"]
-        assert list(got.acceleration) == [1.5, -2.25e-300, 6.02e23]  # bit-exact doubles
-        for executor in executors:
-            executor.shutdown()
-        talker.destroy_node()
-        listener.destroy_node()
-    finally:
-        for context in contexts:
-            context.try_shutdown()
+    def publish_every_100_ms():
+        if time.monotonic() - last_publish[0] >= 0.1:
+            publisher.publish(sent)
+            last_publish[0] = time.monotonic()
+
+    assert spin_until(executors, lambda: bool(received), 10.0, every=publish_every_100_ms), (
+        "no JointAccelerations received within 10 s"
+    )
+    got = received[0]
+    assert (got.header.stamp.sec, got.header.stamp.nanosec) == (1234, 567_890_123)
+    assert got.header.frame_id == "base_link"
+    assert list(got.name) == ["joint_a", "joint_b", "joint_ç"]
+    assert list(got.acceleration) == [1.5, -2.25e-300, 6.02e23]  # bit-exact doubles
+    for executor in executors:
+        executor.shutdown()
+    talker.destroy_node()
+    listener.destroy_node()
