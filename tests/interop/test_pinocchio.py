@@ -259,3 +259,24 @@ def test_first_order_energy_per_body(case: Case, hodyn_outputs):
     for index, (state, out) in enumerate(zip(case.states, hodyn_outputs)):
         reference, _ = case.arm.acceleration_energy_per_body(state, 1, 0.0)
         assert_per_body(case, index, out, 1, reference, TOL_E1)
+
+
+def test_torque_with_explicit_gravity(case: Case, hodyn_bin: Path, tmp_path: Path):
+    """`--gravity gx,gy,gz` (world = root link coordinates) against Pinocchio with that gravity,
+    on 3 states; a tilted vector so that a mix-up of axes or signs shows. Tolerances as above."""
+    import pinocchio as pin
+
+    gravity = np.array([1.5, -2.0, -9.0])
+    arm = PinocchioArm(case.urdf, case.joints)
+    arm.model.gravity = pin.Motion(np.concatenate([gravity, np.zeros(3)]))
+    for index, state in enumerate(case.states[:3]):
+        state_file = tmp_path / f"state{index}.json"
+        state_file.write_text(json.dumps(state.to_json(case.joints)))
+        out = hodyn_json(
+            hodyn_bin, "dynamics", "--urdf", str(case.urdf), "--state", str(state_file),
+            "--joints", ",".join(case.joints), "--gravity", ",".join(map(str, gravity)),
+        )
+        what = f"{case.key} state {index}, gravity {gravity.tolist()}"
+        assert_close(out["effort"], arm.torque(state), TOL_Q, f"{what}: Q", names=case.joints)
+        assert_close(out["effort_first_derivative"], arm.torque_first_derivative(state), TOL_QD, f"{what}: Q'",
+                     names=case.joints)
