@@ -99,9 +99,9 @@ fn prints_the_contract_in_model_order() {
     for link in ["carriage_x", "slider_z", "arm"] {
         assert!(links.contains(&link), "{links:?}");
     }
-    for p in 0..4 {
+    for (p, total) in energy.iter().enumerate() {
         let sum: f64 = per_link.values().map(|e| floats(e)[p]).sum();
-        assert!((sum - energy[p]).abs() <= 1e-12 * energy[p].abs().max(1.0));
+        assert!((sum - total).abs() <= 1e-12 * total.abs().max(1.0));
     }
 }
 
