@@ -100,7 +100,8 @@ fn snap_rms_error(bench: &Benchmark, knot_snaps: &[f64]) -> f64 {
             knot_snaps,
             2,
             t,
-        );
+        )
+        .unwrap();
         acc += (snap - true_snap(t)).powi(2);
     }
     (acc / (samples + 1) as f64).sqrt() / bench.peak_snap
@@ -661,6 +662,27 @@ fn errors_name_what_and_where() {
         stream.knot(0, 2),
         Err(SmoothingError::JointOutOfRange { joint: 2, .. })
     ));
+    let fit = smooth_joints(
+        &[0.0, 0.1, 0.2],
+        &[[1.0, 2.0, 0.0]],
+        Smoothing::Lambda(1e-3),
+    )
+    .unwrap();
+    assert!(matches!(
+        fit.eval(1, 0, 0.05),
+        Err(SmoothingError::JointOutOfRange {
+            joint: 1,
+            n_joints: 1
+        })
+    ));
+    assert!(matches!(
+        eval_cubic(&[0.0, 0.1, 0.2], &[1.0; 3], &[0.0; 2], 0, 0.05),
+        Err(SmoothingError::LengthMismatch {
+            expected: 3,
+            got: 2,
+            ..
+        })
+    ));
     assert!(StreamingSmoother::new(1, -1.0, 1e-10, 16).is_err());
     assert!(StreamingSmoother::new(1, 1.0, 0.0, 16).is_err());
 }
@@ -731,11 +753,16 @@ fn joints_are_smoothed_independently() {
     let sol = &all.joints[0].solution;
     assert_close(
         "g''",
-        all.eval(0, 2, bench.knots_s[k]),
+        all.eval(0, 2, bench.knots_s[k]).unwrap(),
         sol.second_derivatives[k],
         1e-9 * scale_of(&sol.second_derivatives),
     );
-    assert_close("g", all.eval(0, 0, bench.knots_s[k]), sol.values[k], 1e-12);
+    assert_close(
+        "g",
+        all.eval(0, 0, bench.knots_s[k]).unwrap(),
+        sol.values[k],
+        1e-12,
+    );
 }
 
 /// g, g', g'', g''' from `eval_cubic` are consistent (central differences), and C2 at knots.
@@ -753,20 +780,37 @@ fn eval_cubic_derivatives_are_consistent() {
     for i in 0..200 {
         let x = t[0] + (t[19] - t[0]) * (i as f64 + 0.5) / 200.0;
         let fd = |order: usize| {
-            (eval_cubic(&t, g, m, order, x + e) - eval_cubic(&t, g, m, order, x - e)) / (2.0 * e)
+            (eval_cubic(&t, g, m, order, x + e).unwrap()
+                - eval_cubic(&t, g, m, order, x - e).unwrap())
+                / (2.0 * e)
         };
         // Central-difference error ~ e²·(next derivative) ≤ 1e-10·scale/h: 1e-4·scale is loose
         // but still catches a wrong coefficient (errors of order scale).
-        assert_close("g'", eval_cubic(&t, g, m, 1, x), fd(0), 1e-4 * scale);
-        assert_close("g''", eval_cubic(&t, g, m, 2, x), fd(1), 1e-4 * scale);
+        assert_close(
+            "g'",
+            eval_cubic(&t, g, m, 1, x).unwrap(),
+            fd(0),
+            1e-4 * scale,
+        );
+        assert_close(
+            "g''",
+            eval_cubic(&t, g, m, 2, x).unwrap(),
+            fd(1),
+            1e-4 * scale,
+        );
         if !t.iter().any(|&k| (k - x).abs() < e) {
-            assert_close("g'''", eval_cubic(&t, g, m, 3, x), fd(2), 1e-4 * scale);
+            assert_close(
+                "g'''",
+                eval_cubic(&t, g, m, 3, x).unwrap(),
+                fd(2),
+                1e-4 * scale,
+            );
         }
     }
     for k in 1..19 {
         for order in 0..=2 {
-            let left = eval_cubic(&t[..=k], &g[..=k], &m[..=k], order, t[k]);
-            let right = eval_cubic(&t[k..], &g[k..], &m[k..], order, t[k]);
+            let left = eval_cubic(&t[..=k], &g[..=k], &m[..=k], order, t[k]).unwrap();
+            let right = eval_cubic(&t[k..], &g[k..], &m[k..], order, t[k]).unwrap();
             assert_close(&format!("C{order} at knot {k}"), left, right, 1e-9 * scale);
         }
     }

@@ -329,23 +329,45 @@ pub fn smooth_joint(
 impl SmoothedSpline {
     /// Derivative `order` (0 = g, 1 = g', 2 = g'', 3 = g''') of joint `joint` at `t_s`
     /// (clamped to the knot range; g'' is linear between knots, g''' piecewise constant).
-    pub fn eval(&self, joint: usize, order: usize, t_s: f64) -> f64 {
-        let j = &self.joints[joint].solution;
+    pub fn eval(&self, joint: usize, order: usize, t_s: f64) -> Result<f64, SmoothingError> {
+        let j = &self
+            .joints
+            .get(joint)
+            .ok_or(SmoothingError::JointOutOfRange {
+                joint,
+                n_joints: self.joints.len(),
+            })?
+            .solution;
         eval_cubic(&self.knots_s, &j.values, &j.second_derivatives, order, t_s)
     }
 }
 
 /// Evaluates the cubic spline with knot values `values` and knot second derivatives
 /// `second` at `t_s` (derivative `order` 0..=3; higher orders are 0). Segment lookup by
-/// binary search; `t_s` outside the knots extrapolates the end segment's cubic.
-pub fn eval_cubic(knots_s: &[f64], values: &[f64], second: &[f64], order: usize, t_s: f64) -> f64 {
+/// binary search; `t_s` outside the knots extrapolates the end segment's cubic. The knots need
+/// at least 2 entries and the three slices equal lengths.
+pub fn eval_cubic(
+    knots_s: &[f64],
+    values: &[f64],
+    second: &[f64],
+    order: usize,
+    t_s: f64,
+) -> Result<f64, SmoothingError> {
     let n = knots_s.len();
     if n < 2 {
-        return if order == 0 {
-            values.first().copied().unwrap_or(f64::NAN)
-        } else {
-            0.0
-        };
+        return Err(SmoothingError::TooFewKnots { needed: 2, got: n });
+    }
+    for (what, len) in [
+        ("values", values.len()),
+        ("second derivatives", second.len()),
+    ] {
+        if len != n {
+            return Err(SmoothingError::LengthMismatch {
+                what,
+                expected: n,
+                got: len,
+            });
+        }
     }
     let k = knots_s
         .partition_point(|&t| t <= t_s)
@@ -355,7 +377,7 @@ pub fn eval_cubic(knots_s: &[f64], values: &[f64], second: &[f64], order: usize,
     let a = (knots_s[k + 1] - t_s) / h;
     let b = 1.0 - a;
     let (g0, g1, m0, m1) = (values[k], values[k + 1], second[k], second[k + 1]);
-    match order {
+    Ok(match order {
         0 => a * g0 + b * g1 + ((a * a * a - a) * m0 + (b * b * b - b) * m1) * h * h / 6.0,
         1 => {
             (g1 - g0) / h - (3.0 * a * a - 1.0) / 6.0 * h * m0 + (3.0 * b * b - 1.0) / 6.0 * h * m1
@@ -363,5 +385,5 @@ pub fn eval_cubic(knots_s: &[f64], values: &[f64], second: &[f64], order: usize,
         2 => a * m0 + b * m1,
         3 => (m1 - m0) / h,
         _ => 0.0,
-    }
+    })
 }
