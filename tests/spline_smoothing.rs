@@ -972,3 +972,33 @@ fn streaming_lookback_and_buffer_are_bounded() {
     stream.release_settled(stream.settled_count());
     stream.push(0.01, &[0.0]).unwrap();
 }
+
+/// Bounded lookback over a long run: 20 000 noisy samples at ρ = λ/h³ = 1, releasing settled
+/// knots as they come, with a lookback bound far above need. The decay bound alone keeps the
+/// unsettled window small (K ≈ 36 at ρ = 1, measured; asserted ≤ 60) and never forces a settle,
+/// so per-sample work stays O(K) whatever the history length.
+#[test]
+fn streaming_window_stays_bounded_on_long_runs() {
+    let h = 0.002;
+    let mut stream = StreamingSmoother::new(2, h * h * h, 1e-10, 400).unwrap();
+    let mut rng = SplitMix64(17);
+    let mut widest = 0;
+    for i in 0..20_000 {
+        let t = i as f64 * h;
+        stream
+            .push(
+                h,
+                &[
+                    (3.0 * t).sin() + 0.01 * rng.gaussian(),
+                    (0.5 * t).cos() + 0.01 * rng.gaussian(),
+                ],
+            )
+            .unwrap();
+        widest = widest.max(stream.knot_count() - stream.settled_count());
+        stream.release_settled(stream.settled_count());
+    }
+    println!("widest unsettled window over 20000 samples: {widest}");
+    assert_eq!(stream.forced_settles().0, 0);
+    assert!(widest <= 60, "unsettled window grew to {widest}");
+    assert!(stream.settled_count() >= 20_000 - 60);
+}
