@@ -149,6 +149,15 @@ fn snaps_with_lambda(knots_s: &[f64], y: &[f64], lambda: f64) -> Vec<f64> {
         .second_derivatives
 }
 
+/// dt before sample i (0 for the first), as a streaming producer sends it.
+fn interval_before(knots_s: &[f64], i: usize) -> f64 {
+    if i == 0 {
+        0.0
+    } else {
+        knots_s[i] - knots_s[i - 1]
+    }
+}
+
 struct SeedRow {
     exact: f64,
     true_sigma: f64,
@@ -262,12 +271,9 @@ fn streaming_lambda_from_initial_block_meets_true_sigma_bound() {
         .unwrap();
         let mut stream = StreamingSmoother::new(1, lambdas[0], 1e-10, 64).unwrap();
         for (i, &v) in y.iter().enumerate() {
-            let dt = if i == 0 {
-                0.0
-            } else {
-                bench.knots_s[i] - bench.knots_s[i - 1]
-            };
-            stream.push(dt, &[v]).unwrap();
+            stream
+                .push(interval_before(&bench.knots_s, i), &[v])
+                .unwrap();
         }
         stream.finish();
         let snaps: Vec<f64> = (0..y.len() as u64)
@@ -305,12 +311,9 @@ fn streaming_leading_edge_bias_falls_with_lag() {
         let mut counts = [0usize; 5];
         let mut stream = StreamingSmoother::new(1, lambda, 1e-10, 64).unwrap();
         for (i, &v) in y.iter().enumerate() {
-            let dt = if i == 0 {
-                0.0
-            } else {
-                bench.knots_s[i] - bench.knots_s[i - 1]
-            };
-            stream.push(dt, &[v]).unwrap();
+            stream
+                .push(interval_before(&bench.knots_s, i), &[v])
+                .unwrap();
             for (l, &lag) in lags.iter().enumerate() {
                 if i >= lag {
                     let k = i - lag;
