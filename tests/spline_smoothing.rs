@@ -100,7 +100,8 @@ fn snap_rms_error(bench: &Benchmark, knot_snaps: &[f64]) -> f64 {
             knot_snaps,
             2,
             t,
-        );
+        )
+        .unwrap();
         acc += (snap - true_snap(t)).powi(2);
     }
     (acc / (samples + 1) as f64).sqrt() / bench.peak_snap
@@ -146,6 +147,15 @@ fn snaps_with_lambda(knots_s: &[f64], y: &[f64], lambda: f64) -> Vec<f64> {
         .solve(y)
         .unwrap()
         .second_derivatives
+}
+
+/// dt before sample i (0 for the first), as a streaming producer sends it.
+fn interval_before(knots_s: &[f64], i: usize) -> f64 {
+    if i == 0 {
+        0.0
+    } else {
+        knots_s[i] - knots_s[i - 1]
+    }
 }
 
 struct SeedRow {
@@ -261,12 +271,9 @@ fn streaming_lambda_from_initial_block_meets_true_sigma_bound() {
         .unwrap();
         let mut stream = StreamingSmoother::new(1, lambdas[0], 1e-10, 64).unwrap();
         for (i, &v) in y.iter().enumerate() {
-            let dt = if i == 0 {
-                0.0
-            } else {
-                bench.knots_s[i] - bench.knots_s[i - 1]
-            };
-            stream.push(dt, &[v]).unwrap();
+            stream
+                .push(interval_before(&bench.knots_s, i), &[v])
+                .unwrap();
         }
         stream.finish();
         let snaps: Vec<f64> = (0..y.len() as u64)
@@ -304,12 +311,9 @@ fn streaming_leading_edge_bias_falls_with_lag() {
         let mut counts = [0usize; 5];
         let mut stream = StreamingSmoother::new(1, lambda, 1e-10, 64).unwrap();
         for (i, &v) in y.iter().enumerate() {
-            let dt = if i == 0 {
-                0.0
-            } else {
-                bench.knots_s[i] - bench.knots_s[i - 1]
-            };
-            stream.push(dt, &[v]).unwrap();
+            stream
+                .push(interval_before(&bench.knots_s, i), &[v])
+                .unwrap();
             for (l, &lag) in lags.iter().enumerate() {
                 if i >= lag {
                     let k = i - lag;
@@ -661,6 +665,27 @@ fn errors_name_what_and_where() {
         stream.knot(0, 2),
         Err(SmoothingError::JointOutOfRange { joint: 2, .. })
     ));
+    let fit = smooth_joints(
+        &[0.0, 0.1, 0.2],
+        &[[1.0, 2.0, 0.0]],
+        Smoothing::Lambda(1e-3),
+    )
+    .unwrap();
+    assert!(matches!(
+        fit.eval(1, 0, 0.05),
+        Err(SmoothingError::JointOutOfRange {
+            joint: 1,
+            n_joints: 1
+        })
+    ));
+    assert!(matches!(
+        eval_cubic(&[0.0, 0.1, 0.2], &[1.0; 3], &[0.0; 2], 0, 0.05),
+        Err(SmoothingError::LengthMismatch {
+            expected: 3,
+            got: 2,
+            ..
+        })
+    ));
     assert!(StreamingSmoother::new(1, -1.0, 1e-10, 16).is_err());
     assert!(StreamingSmoother::new(1, 1.0, 0.0, 16).is_err());
 }
@@ -731,11 +756,16 @@ fn joints_are_smoothed_independently() {
     let sol = &all.joints[0].solution;
     assert_close(
         "g''",
-        all.eval(0, 2, bench.knots_s[k]),
+        all.eval(0, 2, bench.knots_s[k]).unwrap(),
         sol.second_derivatives[k],
         1e-9 * scale_of(&sol.second_derivatives),
     );
-    assert_close("g", all.eval(0, 0, bench.knots_s[k]), sol.values[k], 1e-12);
+    assert_close(
+        "g",
+        all.eval(0, 0, bench.knots_s[k]).unwrap(),
+        sol.values[k],
+        1e-12,
+    );
 }
 
 /// g, g', g'', g''' from `eval_cubic` are consistent (central differences), and C2 at knots.
@@ -753,20 +783,37 @@ fn eval_cubic_derivatives_are_consistent() {
     for i in 0..200 {
         let x = t[0] + (t[19] - t[0]) * (i as f64 + 0.5) / 200.0;
         let fd = |order: usize| {
-            (eval_cubic(&t, g, m, order, x + e) - eval_cubic(&t, g, m, order, x - e)) / (2.0 * e)
+            (eval_cubic(&t, g, m, order, x + e).unwrap()
+                - eval_cubic(&t, g, m, order, x - e).unwrap())
+                / (2.0 * e)
         };
         // Central-difference error ~ e²·(next derivative) ≤ 1e-10·scale/h: 1e-4·scale is loose
         // but still catches a wrong coefficient (errors of order scale).
-        assert_close("g'", eval_cubic(&t, g, m, 1, x), fd(0), 1e-4 * scale);
-        assert_close("g''", eval_cubic(&t, g, m, 2, x), fd(1), 1e-4 * scale);
+        assert_close(
+            "g'",
+            eval_cubic(&t, g, m, 1, x).unwrap(),
+            fd(0),
+            1e-4 * scale,
+        );
+        assert_close(
+            "g''",
+            eval_cubic(&t, g, m, 2, x).unwrap(),
+            fd(1),
+            1e-4 * scale,
+        );
         if !t.iter().any(|&k| (k - x).abs() < e) {
-            assert_close("g'''", eval_cubic(&t, g, m, 3, x), fd(2), 1e-4 * scale);
+            assert_close(
+                "g'''",
+                eval_cubic(&t, g, m, 3, x).unwrap(),
+                fd(2),
+                1e-4 * scale,
+            );
         }
     }
     for k in 1..19 {
         for order in 0..=2 {
-            let left = eval_cubic(&t[..=k], &g[..=k], &m[..=k], order, t[k]);
-            let right = eval_cubic(&t[k..], &g[k..], &m[k..], order, t[k]);
+            let left = eval_cubic(&t[..=k], &g[..=k], &m[..=k], order, t[k]).unwrap();
+            let right = eval_cubic(&t[k..], &g[k..], &m[k..], order, t[k]).unwrap();
             assert_close(&format!("C{order} at knot {k}"), left, right, 1e-9 * scale);
         }
     }
@@ -927,4 +974,34 @@ fn streaming_lookback_and_buffer_are_bounded() {
     // Releasing makes room again.
     stream.release_settled(stream.settled_count());
     stream.push(0.01, &[0.0]).unwrap();
+}
+
+/// Bounded lookback over a long run: 20 000 noisy samples at ρ = λ/h³ = 1, releasing settled
+/// knots as they come, with a lookback bound far above need. The decay bound alone keeps the
+/// unsettled window small (K ≈ 36 at ρ = 1, measured; asserted ≤ 60) and never forces a settle,
+/// so per-sample work stays O(K) whatever the history length.
+#[test]
+fn streaming_window_stays_bounded_on_long_runs() {
+    let h = 0.002;
+    let mut stream = StreamingSmoother::new(2, h * h * h, 1e-10, 400).unwrap();
+    let mut rng = SplitMix64(17);
+    let mut widest = 0;
+    for i in 0..20_000 {
+        let t = i as f64 * h;
+        stream
+            .push(
+                h,
+                &[
+                    (3.0 * t).sin() + 0.01 * rng.gaussian(),
+                    (0.5 * t).cos() + 0.01 * rng.gaussian(),
+                ],
+            )
+            .unwrap();
+        widest = widest.max(stream.knot_count() - stream.settled_count());
+        stream.release_settled(stream.settled_count());
+    }
+    println!("widest unsettled window over 20000 samples: {widest}");
+    assert_eq!(stream.forced_settles().0, 0);
+    assert!(widest <= 60, "unsettled window grew to {widest}");
+    assert!(stream.settled_count() >= 20_000 - 60);
 }
