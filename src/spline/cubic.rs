@@ -38,6 +38,10 @@ pub trait AccelerationSpline {
     fn snap(&self, knot: usize, joint: usize) -> f64;
     /// Spacing t_knot − t_(knot−1) in seconds (0 for knot 0).
     fn spacing(&self, knot: usize) -> f64;
+    /// Fitted accelerations of every joint at `knot` (one contiguous row).
+    fn values_at(&self, knot: usize) -> &[f64];
+    /// Knot snaps of every joint at `knot` (one contiguous row).
+    fn snaps_at(&self, knot: usize) -> &[f64];
     /// The caller no longer needs knots before `knot`; their storage may be reused.
     fn release_before(&mut self, knot: usize);
     /// Settles every knot as it stands (the leading-edge condition becomes the end
@@ -71,8 +75,9 @@ pub struct CubicConfig {
 /// (|c'_j| < 1/2 for every interior row; ≈ 0.268 for uniform spacing). Knot k is settled once
 /// P_k ≤ `settle_tolerance`; P only shrinks as knots arrive, so this is final.
 ///
-/// Storage is a ring of `capacity` knots indexed by knot number modulo capacity: no
-/// allocation after construction.
+/// Storage is a ring of `capacity` knots (rounded up to a power of two) indexed by knot
+/// number modulo capacity, one contiguous row of joints per knot: no allocation after
+/// construction.
 #[derive(Debug, Clone)]
 pub struct InterpolatingSpline {
     config: CubicConfig,
@@ -116,7 +121,7 @@ impl InterpolatingSpline {
                 return Err(SplineError::NonFiniteParameter { what, value });
             }
         }
-        let capacity = capacity.max(4);
+        let capacity = capacity.max(4).next_power_of_two();
         Ok(Self {
             config,
             joints,
@@ -146,7 +151,7 @@ impl InterpolatingSpline {
 
     #[inline]
     fn slot(&self, knot: usize) -> usize {
-        knot % self.capacity
+        knot & (self.capacity - 1)
     }
 
     #[inline]
@@ -281,19 +286,25 @@ impl AccelerationSpline for InterpolatingSpline {
         }
         let joints = self.joints;
         let derived_first = self.config.start == EndCondition::NotAKnot;
-        // Back-substitution over the unsettled knots.
+        // Back-substitution over the unsettled knots, newest first; joints innermost
+        // (contiguous rows).
         for j in 0..joints {
-            let mut next = self.leading_edge_snap(n, j);
+            let snap = self.leading_edge_snap(n, j);
             let newest = self.at(n, j);
-            self.snap[newest] = next;
-            let lowest = self.settled.max(usize::from(derived_first));
-            for k in (lowest..n).rev() {
-                let at = self.at(k, j);
-                next = self.d_prime[at] - self.c_prime[self.slot(k)] * next;
-                self.snap[at] = next;
+            self.snap[newest] = snap;
+        }
+        let lowest = self.settled.max(usize::from(derived_first));
+        for k in (lowest..n).rev() {
+            let (slot, above) = (self.slot(k), self.slot(k + 1));
+            let c = self.c_prime[slot];
+            let (row, row_above) = (slot * joints, above * joints);
+            for j in 0..joints {
+                self.snap[row + j] = self.d_prime[row + j] - c * self.snap[row_above + j];
             }
-            if derived_first && self.settled == 0 {
-                let (h1, h2) = (self.spacing[self.slot(1)], self.spacing[self.slot(2)]);
+        }
+        if derived_first && self.settled == 0 {
+            let (h1, h2) = (self.spacing[self.slot(1)], self.spacing[self.slot(2)]);
+            for j in 0..joints {
                 let (m1, m2) = (self.snap[self.at(1, j)], self.snap[self.at(2, j)]);
                 let at0 = self.at(0, j);
                 self.snap[at0] = ((h1 + h2) * m1 - h1 * m2) / h2;
@@ -356,6 +367,16 @@ impl AccelerationSpline for InterpolatingSpline {
 
     fn spacing(&self, knot: usize) -> f64 {
         self.spacing[self.slot(knot)]
+    }
+
+    fn values_at(&self, knot: usize) -> &[f64] {
+        let slot = self.slot(knot);
+        &self.sample[slot * self.joints..(slot + 1) * self.joints]
+    }
+
+    fn snaps_at(&self, knot: usize) -> &[f64] {
+        let slot = self.slot(knot);
+        &self.snap[slot * self.joints..(slot + 1) * self.joints]
     }
 
     fn release_before(&mut self, knot: usize) {

@@ -259,7 +259,7 @@ impl<S: AccelerationSpline> QuinticStream<S> {
                 return Err(super::error::SplineError::NonFiniteParameter { what, value }.into());
             }
         }
-        let stamp_capacity = config.max_unsettled + config.lag_samples + 4;
+        let stamp_capacity = (config.max_unsettled + config.lag_samples + 4).next_power_of_two();
         Ok(Self {
             solver,
             joints,
@@ -288,7 +288,7 @@ impl<S: AccelerationSpline> QuinticStream<S> {
     }
 
     fn stamp(&self, knot: usize) -> i64 {
-        self.stamps_ns[knot % self.stamps_ns.len()]
+        self.stamps_ns[knot & (self.stamps_ns.len() - 1)]
     }
 
     /// Adds one sample: `stamp_ns` strictly after the previous sample (also across resets),
@@ -333,7 +333,7 @@ impl<S: AccelerationSpline> QuinticStream<S> {
             (i128::from(stamp_ns) - i128::from(self.stamp(knot - 1))) as f64 * S_PER_NS
         };
         self.solver.push(spacing_s, accelerations)?;
-        let slot = knot % self.stamps_ns.len();
+        let slot = knot & (self.stamps_ns.len() - 1);
         self.stamps_ns[slot] = stamp_ns;
         self.last_stamp_ns = Some(stamp_ns);
         let mut outcome = PushOutcome::default();
@@ -419,10 +419,59 @@ impl<S: AccelerationSpline> QuinticStream<S> {
         };
         let stamp_ns = self.stamp(knot);
         let mut out = std::mem::take(&mut self.lag_output);
-        if self.evaluate(stamp_ns, &mut out).is_ok() {
+        if knot >= self.finalized_knot {
+            self.provisional_knot_derivatives(knot, &mut out);
+            self.lag_stamp_ns = Some(stamp_ns);
+        } else if self.evaluate(stamp_ns, &mut out).is_ok() {
             self.lag_stamp_ns = Some(stamp_ns);
         }
         self.lag_output = out;
+    }
+
+    /// Derivatives at a knot of the provisional tail (the per-push output path): q and q'
+    /// by closed-form segment increments from the last settled knot, joints innermost.
+    fn provisional_knot_derivatives(&self, knot: usize, out: &mut [Derivatives]) {
+        let s = &self.solver;
+        for (j, d) in out.iter_mut().enumerate() {
+            d[0] = self.carry_position[j];
+            d[1] = self.carry_velocity[j];
+        }
+        for segment in self.finalized_knot + 1..=knot {
+            let h = s.spacing(segment);
+            let (h2, h3_24) = (h * h, h * h * h / 24.0);
+            let h4_360 = h2 * h2 / 360.0;
+            let (a0, a1) = (s.values_at(segment - 1), s.values_at(segment));
+            let (m0, m1) = (s.snaps_at(segment - 1), s.snaps_at(segment));
+            for (j, d) in out.iter_mut().enumerate() {
+                // q(h) − q(0) and q'(h) − q'(0) of the segment quintic (DESIGN.md §1).
+                d[0] += d[1] * h + h2 * (2.0 * a0[j] + a1[j]) / 6.0
+                    - h4_360 * (8.0 * m0[j] + 7.0 * m1[j]);
+                d[1] += h * (a0[j] + a1[j]) / 2.0 - h3_24 * (m0[j] + m1[j]);
+            }
+        }
+        let newest = s.knot_count() - 1;
+        let (a_k, m_k) = (s.values_at(knot), s.snaps_at(knot));
+        if knot < newest {
+            // The segment starting at the knot.
+            let h = s.spacing(knot + 1);
+            let (a1, m1) = (s.values_at(knot + 1), s.snaps_at(knot + 1));
+            for (j, d) in out.iter_mut().enumerate() {
+                d[2] = a_k[j];
+                d[3] = (a1[j] - a_k[j]) / h - h * (2.0 * m_k[j] + m1[j]) / 6.0;
+                d[4] = m_k[j];
+                d[5] = (m1[j] - m_k[j]) / h;
+            }
+        } else {
+            // The newest knot: the end of the last segment.
+            let h = s.spacing(knot);
+            let (a0, m0) = (s.values_at(knot - 1), s.snaps_at(knot - 1));
+            for (j, d) in out.iter_mut().enumerate() {
+                d[2] = a_k[j];
+                d[3] = (a_k[j] - a0[j]) / h + h * (m0[j] + 2.0 * m_k[j]) / 6.0;
+                d[4] = m_k[j];
+                d[5] = (m_k[j] - m0[j]) / h;
+            }
+        }
     }
 
     /// Derivatives 0..5 of every joint at the knot `lag_samples` behind the newest, with its
