@@ -447,3 +447,94 @@ fn reset_restarts_from_the_given_state_and_keeps_the_ring() {
         Err(StreamError::NonIncreasingStamp { .. })
     ));
 }
+
+#[test]
+fn quintic_from_a_given_acceleration_spline_reproduces_the_fit() {
+    // The smoothing path: knot values and knot snaps of a cubic of q'' → the quintic.
+    let (_, times, columns) = signal(25, 2);
+    let mut config = BatchConfig::new(2);
+    config.initial_position = vec![0.5, -0.5];
+    config.initial_velocity = vec![0.1, 0.2];
+    let fit = QuinticSpline::fit(&times, &columns, &config).unwrap();
+    let snaps: Vec<Vec<f64>> = (0..2)
+        .map(|j| {
+            times
+                .iter()
+                .map(|&t| fit.evaluate(j, t).unwrap()[4])
+                .collect()
+        })
+        .collect();
+    let rebuilt = QuinticSpline::from_acceleration_spline(
+        &times,
+        &columns,
+        &snaps,
+        &config.initial_position,
+        &config.initial_velocity,
+        None,
+    )
+    .unwrap();
+    for j in 0..2 {
+        for i in 0..fit.segment_count() {
+            let (a, b) = (
+                fit.local_coefficients(j, i),
+                rebuilt.local_coefficients(j, i),
+            );
+            for k in 0..6 {
+                // Snaps read back through evaluation: rounding of a few ulps of the scale.
+                assert!(
+                    (a[k] - b[k]).abs() <= 1e-9 * (1.0 + a[k].abs()),
+                    "joint {j} segment {i} c{k}"
+                );
+            }
+        }
+    }
+    // Mismatched lengths are refused.
+    assert!(
+        QuinticSpline::from_acceleration_spline(
+            &times,
+            &columns,
+            &snaps[..1],
+            &[0.0; 2],
+            &[0.0; 2],
+            None
+        )
+        .is_err()
+    );
+}
+
+#[test]
+fn finished_streams_refuse_pushes_until_reset_and_bad_parameters_are_refused() {
+    let mut stream = QuinticStream::new(1, StreamConfig::new(1)).unwrap();
+    for k in 0..5 {
+        stream.push(k * 1000, &[k as f64]).unwrap();
+    }
+    assert_eq!(stream.finish(), 4);
+    assert!(matches!(
+        stream.push(10_000, &[0.0]),
+        Err(StreamError::Finished)
+    ));
+    stream.reset(&[0.0], &[0.0]).unwrap();
+    stream.push(10_000, &[0.0]).unwrap();
+    for (window, max_unsettled, lag) in [
+        (0, 64, 1),
+        (16, 1, 1),
+        (16, 64, 1 << 20),
+        (usize::MAX, 64, 1),
+    ] {
+        let mut config = StreamConfig::new(1);
+        config.window = window;
+        config.max_unsettled = max_unsettled;
+        config.lag_samples = lag;
+        assert!(
+            matches!(
+                QuinticStream::new(1, config),
+                Err(StreamError::BadParameter { .. }) | Err(StreamError::Spline(_))
+            ),
+            "window {window}, max_unsettled {max_unsettled}, lag {lag}"
+        );
+    }
+    let mut config = StreamConfig::new(1);
+    config.settle_tolerance = 1.0;
+    assert!(QuinticStream::new(1, config).is_err());
+    assert!(QuinticStream::new(0, StreamConfig::new(0)).is_err());
+}

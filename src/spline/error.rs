@@ -75,8 +75,14 @@ pub enum StreamError {
     },
     #[error("no fit yet: {knots} knots received, the end conditions need {needed}")]
     NotReady { knots: usize, needed: usize },
-    #[error("window must hold at least 1 segment")]
-    ZeroWindow,
+    #[error("{name} = {value} is out of range: {expected}")]
+    BadParameter {
+        name: &'static str,
+        value: usize,
+        expected: &'static str,
+    },
+    #[error("the fit was finished: reset it (with the state to start from) before pushing again")]
+    Finished,
     #[error(transparent)]
     Spline(#[from] SplineError),
 }

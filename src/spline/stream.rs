@@ -21,6 +21,10 @@ use super::segment::{
 
 /// Seconds per nanosecond.
 const S_PER_NS: f64 = 1e-9;
+/// Largest accepted `window` (segments).
+const MAX_WINDOW: usize = 1 << 24;
+/// Largest accepted `max_unsettled` and `lag_samples`.
+const MAX_UNSETTLED: usize = 1 << 16;
 
 /// Settings of a [`QuinticStream`]. [`StreamConfig::new`] gives the defaults.
 #[derive(Debug, Clone, PartialEq)]
@@ -221,6 +225,8 @@ pub struct QuinticStream<S: AccelerationSpline = InterpolatingSpline> {
     lag_output: Vec<Derivatives>,
     lag_stamp_ns: Option<i64>,
     dropped_total: u64,
+    lost_total: u64,
+    finished: bool,
 }
 
 impl QuinticStream<InterpolatingSpline> {
@@ -240,8 +246,37 @@ impl<S: AccelerationSpline> QuinticStream<S> {
     /// keep at most `config.max_unsettled` knots unsettled; its own end conditions apply.
     pub fn with_solver(solver: S, config: StreamConfig) -> Result<Self, StreamError> {
         let joints = solver.joint_count();
-        if config.window == 0 {
-            return Err(StreamError::ZeroWindow);
+        // Bounds keep the preallocated storage sane for parameters from outside.
+        for (name, value, low, high, expected) in [
+            (
+                "window",
+                config.window,
+                1,
+                MAX_WINDOW,
+                "1 ..= 16777216 segments",
+            ),
+            (
+                "max_unsettled",
+                config.max_unsettled,
+                2,
+                MAX_UNSETTLED,
+                "2 ..= 65536 knots",
+            ),
+            (
+                "lag_samples",
+                config.lag_samples,
+                0,
+                MAX_UNSETTLED,
+                "0 ..= 65536 samples",
+            ),
+        ] {
+            if !(low..=high).contains(&value) {
+                return Err(StreamError::BadParameter {
+                    name,
+                    value,
+                    expected,
+                });
+            }
         }
         for (what, values) in [
             ("initial position", &config.initial_position),
@@ -273,6 +308,8 @@ impl<S: AccelerationSpline> QuinticStream<S> {
             lag_output: vec![[0.0; 6]; joints],
             lag_stamp_ns: None,
             dropped_total: 0,
+            lost_total: 0,
+            finished: false,
             config,
         })
     }
@@ -316,6 +353,9 @@ impl<S: AccelerationSpline> QuinticStream<S> {
                 value,
             });
         }
+        if self.finished {
+            return Err(StreamError::Finished);
+        }
         if let Some(previous_ns) = self.last_stamp_ns
             && stamp_ns <= previous_ns
         {
@@ -357,7 +397,13 @@ impl<S: AccelerationSpline> QuinticStream<S> {
         while self.finalized_knot + 1 < settled {
             let segment = self.finalized_knot + 1;
             if self.ring.len == self.ring.capacity {
-                self.ring.pop_front_into(&mut self.outbox);
+                if !self.ring.pop_front_into(&mut self.outbox) {
+                    // Outbox full (more settled in one call than its capacity): the oldest
+                    // leaves without being handed out; counted apart.
+                    self.ring.head = (self.ring.head + 1) % self.ring.capacity;
+                    self.ring.len -= 1;
+                    self.lost_total += 1;
+                }
                 self.dropped_total += 1;
             }
             let slot = self.ring.push_slot();
@@ -615,10 +661,18 @@ impl<S: AccelerationSpline> QuinticStream<S> {
         &self.solver
     }
 
+    /// Segments that left the ring without being handed out (only when one call settles more
+    /// segments than the hand-out buffer holds: `max_unsettled + 4`; 0 with the exact solver).
+    pub fn lost_count(&self) -> u64 {
+        self.lost_total
+    }
+
     /// Ends the current fit: the leading-edge condition becomes its end condition and every
-    /// provisional segment settles into the ring. Returns how many settled.
+    /// provisional segment settles into the ring. Returns how many settled. Pushing again
+    /// needs a [`reset`](Self::reset) (with the state to start from).
     pub fn finish(&mut self) -> usize {
         self.outbox.clear();
+        self.finished = true;
         if self.solver.knot_count() < self.solver.min_knots() {
             return 0;
         }
@@ -648,6 +702,7 @@ impl<S: AccelerationSpline> QuinticStream<S> {
         }
         let settled = self.finish();
         self.solver.reset();
+        self.finished = false;
         self.finalized_knot = 0;
         self.carry_position.copy_from_slice(position);
         self.carry_velocity.copy_from_slice(velocity);
