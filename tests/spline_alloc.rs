@@ -1,25 +1,38 @@
 //! A push allocates nothing after construction (counting global allocator; its own test
-//! binary so no other test's allocations interfere).
+//! binary, and counting only the measuring thread so the test harness's threads do not
+//! interfere).
 
 use std::alloc::{GlobalAlloc, Layout, System};
-use std::sync::atomic::{AtomicUsize, Ordering};
+use std::cell::Cell;
+use std::hint::black_box;
 
 use hodyn::spline::{QuinticStream, StreamConfig};
 
 struct Counting;
 
-static ALLOCATIONS: AtomicUsize = AtomicUsize::new(0);
+thread_local! {
+    /// Allocations made by this thread (const-initialised: no allocation to access it).
+    static ALLOCATIONS: Cell<usize> = const { Cell::new(0) };
+}
+
+fn count() {
+    let _ = ALLOCATIONS.try_with(|n| n.set(n.get() + 1));
+}
+
+fn allocations() -> usize {
+    ALLOCATIONS.with(Cell::get)
+}
 
 unsafe impl GlobalAlloc for Counting {
     unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        ALLOCATIONS.fetch_add(1, Ordering::Relaxed);
+        count();
         unsafe { System.alloc(layout) }
     }
     unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
         unsafe { System.dealloc(ptr, layout) }
     }
     unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
-        ALLOCATIONS.fetch_add(1, Ordering::Relaxed);
+        count();
         unsafe { System.realloc(ptr, layout, new_size) }
     }
 }
@@ -35,7 +48,7 @@ fn push_evaluate_and_drop_allocate_nothing() {
     let mut stream = QuinticStream::new(joints, config).unwrap();
     let mut sample = vec![0.0; joints];
     let mut out = vec![[0.0; 6]; joints];
-    let before = ALLOCATIONS.load(Ordering::Relaxed);
+    let before = allocations();
     let mut dropped = 0usize;
     for k in 0..5000i64 {
         for (j, a) in sample.iter_mut().enumerate() {
@@ -54,7 +67,14 @@ fn push_evaluate_and_drop_allocate_nothing() {
             stream.evaluate(stamp, &mut out).unwrap();
         }
     }
-    let after = ALLOCATIONS.load(Ordering::Relaxed);
+    let after = allocations();
     assert!(dropped > 4000, "the ring dropped segments: {dropped}");
     assert_eq!(after - before, 0, "allocations during 5000 pushes");
+    // The counter does count this thread's allocations.
+    let probe = black_box(vec![1u8; 16]);
+    assert!(
+        allocations() > after,
+        "probe allocation not counted ({})",
+        probe.len()
+    );
 }
