@@ -200,43 +200,51 @@ impl InterpolatingSpline {
             (alpha, beta - alpha * self.c_prime[sp], h_right / 6.0)
         };
         self.c_prime[sr] = gamma / denominator;
+        // Shared reciprocals: one division per knot, not per joint.
+        let (inv_left, inv_right, inv_denominator) =
+            (1.0 / h_left, 1.0 / h_right, 1.0 / denominator);
+        let alpha = if modified_first_row { 0.0 } else { alpha };
+        let sn = self.slot(r + 1);
         for j in 0..joints {
             let a_prev = self.sample[sp * joints + j];
             let a_here = self.sample[sr * joints + j];
-            let a_next = self.sample[self.at(r + 1, j)];
-            let rhs = (a_next - a_here) / h_right - (a_here - a_prev) / h_left;
-            let carried = if modified_first_row {
-                0.0
-            } else {
-                alpha * self.d_prime[sp * joints + j]
-            };
-            self.d_prime[sr * joints + j] = (rhs - carried) / denominator;
+            let a_next = self.sample[sn * joints + j];
+            let rhs = (a_next - a_here) * inv_right - (a_here - a_prev) * inv_left;
+            let carried = alpha * self.d_prime[sp * joints + j];
+            self.d_prime[sr * joints + j] = (rhs - carried) * inv_denominator;
         }
     }
 
-    /// M_n of joint `j` from the leading-edge condition and the eliminated rows n−1, n−2.
-    fn leading_edge_snap(&self, n: usize, j: usize) -> f64 {
+    /// Sets M_n of every joint from the leading-edge condition and the eliminated rows
+    /// n−1, n−2.
+    fn apply_leading_edge(&mut self, n: usize) {
+        let joints = self.joints;
         let h_n = self.spacing[self.slot(n)];
-        let (c1, d1) = (
-            self.c_prime[self.slot(n - 1)],
-            self.d_prime[self.at(n - 1, j)],
-        );
+        let (sn, s1) = (self.slot(n), self.slot(n - 1));
+        let c1 = self.c_prime[s1];
         match self.config.leading_edge {
-            EndCondition::Snap(v) => v,
+            EndCondition::Snap(v) => self.snap[sn * joints..(sn + 1) * joints].fill(v),
             EndCondition::Jerk(v) => {
                 // h_n/6·M_(n−1) + h_n/3·M_n = v − (a_n − a_(n−1))/h_n
-                let slope = (self.sample[self.at(n, j)] - self.sample[self.at(n - 1, j)]) / h_n;
-                (v - slope - h_n * d1 / 6.0) / (h_n / 3.0 - h_n * c1 / 6.0)
+                let inv_h = 1.0 / h_n;
+                let inv = 1.0 / (h_n / 3.0 - h_n * c1 / 6.0);
+                for j in 0..joints {
+                    let slope =
+                        (self.sample[sn * joints + j] - self.sample[s1 * joints + j]) * inv_h;
+                    let d1 = self.d_prime[s1 * joints + j];
+                    self.snap[sn * joints + j] = (v - slope - h_n * d1 / 6.0) * inv;
+                }
             }
             EndCondition::NotAKnot => {
                 // h_n·M_(n−2) − (h_(n−1) + h_n)·M_(n−1) + h_(n−1)·M_n = 0
-                let h_prev = self.spacing[self.slot(n - 1)];
-                let (c2, d2) = (
-                    self.c_prime[self.slot(n - 2)],
-                    self.d_prime[self.at(n - 2, j)],
-                );
-                let k = h_n * c2 + h_prev + h_n;
-                (k * d1 - h_n * d2) / (k * c1 + h_prev)
+                let h_prev = self.spacing[s1];
+                let s2 = self.slot(n - 2);
+                let k = h_n * self.c_prime[s2] + h_prev + h_n;
+                let inv = 1.0 / (k * c1 + h_prev);
+                for j in 0..joints {
+                    let (d1, d2) = (self.d_prime[s1 * joints + j], self.d_prime[s2 * joints + j]);
+                    self.snap[sn * joints + j] = (k * d1 - h_n * d2) * inv;
+                }
             }
         }
     }
@@ -288,11 +296,7 @@ impl AccelerationSpline for InterpolatingSpline {
         let derived_first = self.config.start == EndCondition::NotAKnot;
         // Back-substitution over the unsettled knots, newest first; joints innermost
         // (contiguous rows).
-        for j in 0..joints {
-            let snap = self.leading_edge_snap(n, j);
-            let newest = self.at(n, j);
-            self.snap[newest] = snap;
-        }
+        self.apply_leading_edge(n);
         let lowest = self.settled.max(usize::from(derived_first));
         for k in (lowest..n).rev() {
             let (slot, above) = (self.slot(k), self.slot(k + 1));
