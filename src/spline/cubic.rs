@@ -15,6 +15,18 @@ use super::error::SplineError;
 /// Knots are numbered from 0 since the last [`reset`](Self::reset). The value and snap of a
 /// knot are available from the oldest retained knot (see
 /// [`release_before`](Self::release_before)) to the newest.
+///
+/// Contract for implementations (what [`QuinticStream`](super::stream::QuinticStream)
+/// relies on):
+/// - `settled_count` never decreases between resets; values and snaps of settled knots no
+///   longer change; after every `solve`, `knot_count − settled_count ≤ max_unsettled` of
+///   the stream's configuration (the stream sizes its stamp ring by it and refuses a solver
+///   that outruns it);
+/// - knots from the `release_before` point to the newest stay readable, each as one
+///   contiguous row of joints (`values_at`, `snaps_at`);
+/// - push and solve allocate nothing after construction.
+///
+/// A smoothing spline implements it with fitted values ≠ samples and its own settle bound.
 pub trait AccelerationSpline {
     /// Joints sharing the knots.
     fn joint_count(&self) -> usize;

@@ -386,6 +386,14 @@ impl<S: AccelerationSpline> QuinticStream<S> {
         let dropped_before = self.dropped_total;
         outcome.newly_settled = self.finalize_settled();
         outcome.dropped = (self.dropped_total - dropped_before) as usize;
+        // A solver that keeps more than `max_unsettled` knots open would outrun the stamp
+        // ring: refuse rather than mislabel segments (never happens with the exact solver).
+        if knot - self.finalized_knot >= self.stamps_ns.len() - self.config.lag_samples {
+            return Err(super::error::SplineError::CapacityExceeded {
+                capacity: self.stamps_ns.len(),
+            }
+            .into());
+        }
         self.update_lag_output();
         Ok(outcome)
     }
