@@ -210,7 +210,11 @@ fn read_samples(file: &str) -> anyhow::Result<Samples> {
         None => bail!("{file}:1:1: empty file: expected a header t,<joint>,..."),
         Some(record) => record.map_err(|e| csv_error(file, &e))?,
     };
-    if header.get(0) != Some("t") {
+    // A UTF-8 byte-order mark (spreadsheet exports) is not part of the first name.
+    let first = header
+        .get(0)
+        .map(|f| f.trim_start_matches('\u{feff}').trim());
+    if first != Some("t") {
         bail!(
             "{file}:1:1: first header column is \"{}\", expected \"t\" (time in seconds): the header is t,<joint>,...",
             header.get(0).unwrap_or("")
