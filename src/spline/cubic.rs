@@ -45,9 +45,13 @@ pub trait AccelerationSpline {
     /// Knots settled by the hard cap on unsettled knots rather than by the tolerance.
     fn forced_settle_count(&self) -> u64;
     /// Fitted acceleration q'' at `knot` (the sample itself when interpolating).
-    fn value(&self, knot: usize, joint: usize) -> f64;
+    fn value(&self, knot: usize, joint: usize) -> f64 {
+        self.values_at(knot)[joint]
+    }
     /// Knot snap q'''' (second derivative of the cubic) at `knot`.
-    fn snap(&self, knot: usize, joint: usize) -> f64;
+    fn snap(&self, knot: usize, joint: usize) -> f64 {
+        self.snaps_at(knot)[joint]
+    }
     /// Spacing t_knot − t_(knot−1) in seconds (0 for knot 0).
     fn spacing(&self, knot: usize) -> f64;
     /// Fitted accelerations of every joint at `knot` (one contiguous row).
@@ -371,14 +375,6 @@ impl AccelerationSpline for InterpolatingSpline {
 
     fn forced_settle_count(&self) -> u64 {
         self.forced
-    }
-
-    fn value(&self, knot: usize, joint: usize) -> f64 {
-        self.sample[self.at(knot, joint)]
-    }
-
-    fn snap(&self, knot: usize, joint: usize) -> f64 {
-        self.snap[self.at(knot, joint)]
     }
 
     fn spacing(&self, knot: usize) -> f64 {
