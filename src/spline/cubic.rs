@@ -15,6 +15,18 @@ use super::error::SplineError;
 /// Knots are numbered from 0 since the last [`reset`](Self::reset). The value and snap of a
 /// knot are available from the oldest retained knot (see
 /// [`release_before`](Self::release_before)) to the newest.
+///
+/// Contract for implementations (what [`QuinticStream`](super::stream::QuinticStream)
+/// relies on):
+/// - `settled_count` never decreases between resets; values and snaps of settled knots no
+///   longer change; after every `solve`, `knot_count − settled_count ≤ max_unsettled` of
+///   the stream's configuration (the stream sizes its stamp ring by it and refuses a solver
+///   that outruns it);
+/// - knots from the `release_before` point to the newest stay readable, each as one
+///   contiguous row of joints (`values_at`, `snaps_at`);
+/// - push and solve allocate nothing after construction.
+///
+/// A smoothing spline implements it with fitted values ≠ samples and its own settle bound.
 pub trait AccelerationSpline {
     /// Joints sharing the knots.
     fn joint_count(&self) -> usize;
@@ -33,11 +45,19 @@ pub trait AccelerationSpline {
     /// Knots settled by the hard cap on unsettled knots rather than by the tolerance.
     fn forced_settle_count(&self) -> u64;
     /// Fitted acceleration q'' at `knot` (the sample itself when interpolating).
-    fn value(&self, knot: usize, joint: usize) -> f64;
+    fn value(&self, knot: usize, joint: usize) -> f64 {
+        self.values_at(knot)[joint]
+    }
     /// Knot snap q'''' (second derivative of the cubic) at `knot`.
-    fn snap(&self, knot: usize, joint: usize) -> f64;
+    fn snap(&self, knot: usize, joint: usize) -> f64 {
+        self.snaps_at(knot)[joint]
+    }
     /// Spacing t_knot − t_(knot−1) in seconds (0 for knot 0).
     fn spacing(&self, knot: usize) -> f64;
+    /// Fitted accelerations of every joint at `knot` (one contiguous row).
+    fn values_at(&self, knot: usize) -> &[f64];
+    /// Knot snaps of every joint at `knot` (one contiguous row).
+    fn snaps_at(&self, knot: usize) -> &[f64];
     /// The caller no longer needs knots before `knot`; their storage may be reused.
     fn release_before(&mut self, knot: usize);
     /// Settles every knot as it stands (the leading-edge condition becomes the end
@@ -71,8 +91,9 @@ pub struct CubicConfig {
 /// (|c'_j| < 1/2 for every interior row; ≈ 0.268 for uniform spacing). Knot k is settled once
 /// P_k ≤ `settle_tolerance`; P only shrinks as knots arrive, so this is final.
 ///
-/// Storage is a ring of `capacity` knots indexed by knot number modulo capacity: no
-/// allocation after construction.
+/// Storage is a ring of `capacity` knots (rounded up to a power of two) indexed by knot
+/// number modulo capacity, one contiguous row of joints per knot: no allocation after
+/// construction.
 #[derive(Debug, Clone)]
 pub struct InterpolatingSpline {
     config: CubicConfig,
@@ -116,7 +137,7 @@ impl InterpolatingSpline {
                 return Err(SplineError::NonFiniteParameter { what, value });
             }
         }
-        let capacity = capacity.max(4);
+        let capacity = capacity.max(4).next_power_of_two();
         Ok(Self {
             config,
             joints,
@@ -146,7 +167,7 @@ impl InterpolatingSpline {
 
     #[inline]
     fn slot(&self, knot: usize) -> usize {
-        knot % self.capacity
+        knot & (self.capacity - 1)
     }
 
     #[inline]
@@ -195,43 +216,51 @@ impl InterpolatingSpline {
             (alpha, beta - alpha * self.c_prime[sp], h_right / 6.0)
         };
         self.c_prime[sr] = gamma / denominator;
+        // Shared reciprocals: one division per knot, not per joint.
+        let (inv_left, inv_right, inv_denominator) =
+            (1.0 / h_left, 1.0 / h_right, 1.0 / denominator);
+        let alpha = if modified_first_row { 0.0 } else { alpha };
+        let sn = self.slot(r + 1);
         for j in 0..joints {
             let a_prev = self.sample[sp * joints + j];
             let a_here = self.sample[sr * joints + j];
-            let a_next = self.sample[self.at(r + 1, j)];
-            let rhs = (a_next - a_here) / h_right - (a_here - a_prev) / h_left;
-            let carried = if modified_first_row {
-                0.0
-            } else {
-                alpha * self.d_prime[sp * joints + j]
-            };
-            self.d_prime[sr * joints + j] = (rhs - carried) / denominator;
+            let a_next = self.sample[sn * joints + j];
+            let rhs = (a_next - a_here) * inv_right - (a_here - a_prev) * inv_left;
+            let carried = alpha * self.d_prime[sp * joints + j];
+            self.d_prime[sr * joints + j] = (rhs - carried) * inv_denominator;
         }
     }
 
-    /// M_n of joint `j` from the leading-edge condition and the eliminated rows n−1, n−2.
-    fn leading_edge_snap(&self, n: usize, j: usize) -> f64 {
+    /// Sets M_n of every joint from the leading-edge condition and the eliminated rows
+    /// n−1, n−2.
+    fn apply_leading_edge(&mut self, n: usize) {
+        let joints = self.joints;
         let h_n = self.spacing[self.slot(n)];
-        let (c1, d1) = (
-            self.c_prime[self.slot(n - 1)],
-            self.d_prime[self.at(n - 1, j)],
-        );
+        let (sn, s1) = (self.slot(n), self.slot(n - 1));
+        let c1 = self.c_prime[s1];
         match self.config.leading_edge {
-            EndCondition::Snap(v) => v,
+            EndCondition::Snap(v) => self.snap[sn * joints..(sn + 1) * joints].fill(v),
             EndCondition::Jerk(v) => {
                 // h_n/6·M_(n−1) + h_n/3·M_n = v − (a_n − a_(n−1))/h_n
-                let slope = (self.sample[self.at(n, j)] - self.sample[self.at(n - 1, j)]) / h_n;
-                (v - slope - h_n * d1 / 6.0) / (h_n / 3.0 - h_n * c1 / 6.0)
+                let inv_h = 1.0 / h_n;
+                let inv = 1.0 / (h_n / 3.0 - h_n * c1 / 6.0);
+                for j in 0..joints {
+                    let slope =
+                        (self.sample[sn * joints + j] - self.sample[s1 * joints + j]) * inv_h;
+                    let d1 = self.d_prime[s1 * joints + j];
+                    self.snap[sn * joints + j] = (v - slope - h_n * d1 / 6.0) * inv;
+                }
             }
             EndCondition::NotAKnot => {
                 // h_n·M_(n−2) − (h_(n−1) + h_n)·M_(n−1) + h_(n−1)·M_n = 0
-                let h_prev = self.spacing[self.slot(n - 1)];
-                let (c2, d2) = (
-                    self.c_prime[self.slot(n - 2)],
-                    self.d_prime[self.at(n - 2, j)],
-                );
-                let k = h_n * c2 + h_prev + h_n;
-                (k * d1 - h_n * d2) / (k * c1 + h_prev)
+                let h_prev = self.spacing[s1];
+                let s2 = self.slot(n - 2);
+                let k = h_n * self.c_prime[s2] + h_prev + h_n;
+                let inv = 1.0 / (k * c1 + h_prev);
+                for j in 0..joints {
+                    let (d1, d2) = (self.d_prime[s1 * joints + j], self.d_prime[s2 * joints + j]);
+                    self.snap[sn * joints + j] = (k * d1 - h_n * d2) * inv;
+                }
             }
         }
     }
@@ -281,19 +310,21 @@ impl AccelerationSpline for InterpolatingSpline {
         }
         let joints = self.joints;
         let derived_first = self.config.start == EndCondition::NotAKnot;
-        // Back-substitution over the unsettled knots.
-        for j in 0..joints {
-            let mut next = self.leading_edge_snap(n, j);
-            let newest = self.at(n, j);
-            self.snap[newest] = next;
-            let lowest = self.settled.max(usize::from(derived_first));
-            for k in (lowest..n).rev() {
-                let at = self.at(k, j);
-                next = self.d_prime[at] - self.c_prime[self.slot(k)] * next;
-                self.snap[at] = next;
+        // Back-substitution over the unsettled knots, newest first; joints innermost
+        // (contiguous rows).
+        self.apply_leading_edge(n);
+        let lowest = self.settled.max(usize::from(derived_first));
+        for k in (lowest..n).rev() {
+            let (slot, above) = (self.slot(k), self.slot(k + 1));
+            let c = self.c_prime[slot];
+            let (row, row_above) = (slot * joints, above * joints);
+            for j in 0..joints {
+                self.snap[row + j] = self.d_prime[row + j] - c * self.snap[row_above + j];
             }
-            if derived_first && self.settled == 0 {
-                let (h1, h2) = (self.spacing[self.slot(1)], self.spacing[self.slot(2)]);
+        }
+        if derived_first && self.settled == 0 {
+            let (h1, h2) = (self.spacing[self.slot(1)], self.spacing[self.slot(2)]);
+            for j in 0..joints {
                 let (m1, m2) = (self.snap[self.at(1, j)], self.snap[self.at(2, j)]);
                 let at0 = self.at(0, j);
                 self.snap[at0] = ((h1 + h2) * m1 - h1 * m2) / h2;
@@ -346,16 +377,18 @@ impl AccelerationSpline for InterpolatingSpline {
         self.forced
     }
 
-    fn value(&self, knot: usize, joint: usize) -> f64 {
-        self.sample[self.at(knot, joint)]
-    }
-
-    fn snap(&self, knot: usize, joint: usize) -> f64 {
-        self.snap[self.at(knot, joint)]
-    }
-
     fn spacing(&self, knot: usize) -> f64 {
         self.spacing[self.slot(knot)]
+    }
+
+    fn values_at(&self, knot: usize) -> &[f64] {
+        let slot = self.slot(knot);
+        &self.sample[slot * self.joints..(slot + 1) * self.joints]
+    }
+
+    fn snaps_at(&self, knot: usize) -> &[f64] {
+        let slot = self.slot(knot);
+        &self.snap[slot * self.joints..(slot + 1) * self.joints]
     }
 
     fn release_before(&mut self, knot: usize) {

@@ -21,6 +21,10 @@ use super::segment::{
 
 /// Seconds per nanosecond.
 const S_PER_NS: f64 = 1e-9;
+/// Largest accepted `window` (segments).
+const MAX_WINDOW: usize = 1 << 24;
+/// Largest accepted `max_unsettled` and `lag_samples`.
+const MAX_UNSETTLED: usize = 1 << 16;
 
 /// Settings of a [`QuinticStream`]. [`StreamConfig::new`] gives the defaults.
 #[derive(Debug, Clone, PartialEq)]
@@ -221,6 +225,8 @@ pub struct QuinticStream<S: AccelerationSpline = InterpolatingSpline> {
     lag_output: Vec<Derivatives>,
     lag_stamp_ns: Option<i64>,
     dropped_total: u64,
+    lost_total: u64,
+    finished: bool,
 }
 
 impl QuinticStream<InterpolatingSpline> {
@@ -240,8 +246,37 @@ impl<S: AccelerationSpline> QuinticStream<S> {
     /// keep at most `config.max_unsettled` knots unsettled; its own end conditions apply.
     pub fn with_solver(solver: S, config: StreamConfig) -> Result<Self, StreamError> {
         let joints = solver.joint_count();
-        if config.window == 0 {
-            return Err(StreamError::ZeroWindow);
+        // Bounds keep the preallocated storage sane for parameters from outside.
+        for (name, value, low, high, expected) in [
+            (
+                "window",
+                config.window,
+                1,
+                MAX_WINDOW,
+                "1 ..= 16777216 segments",
+            ),
+            (
+                "max_unsettled",
+                config.max_unsettled,
+                2,
+                MAX_UNSETTLED,
+                "2 ..= 65536 knots",
+            ),
+            (
+                "lag_samples",
+                config.lag_samples,
+                0,
+                MAX_UNSETTLED,
+                "0 ..= 65536 samples",
+            ),
+        ] {
+            if !(low..=high).contains(&value) {
+                return Err(StreamError::BadParameter {
+                    name,
+                    value,
+                    expected,
+                });
+            }
         }
         for (what, values) in [
             ("initial position", &config.initial_position),
@@ -259,7 +294,7 @@ impl<S: AccelerationSpline> QuinticStream<S> {
                 return Err(super::error::SplineError::NonFiniteParameter { what, value }.into());
             }
         }
-        let stamp_capacity = config.max_unsettled + config.lag_samples + 4;
+        let stamp_capacity = (config.max_unsettled + config.lag_samples + 4).next_power_of_two();
         Ok(Self {
             solver,
             joints,
@@ -273,6 +308,8 @@ impl<S: AccelerationSpline> QuinticStream<S> {
             lag_output: vec![[0.0; 6]; joints],
             lag_stamp_ns: None,
             dropped_total: 0,
+            lost_total: 0,
+            finished: false,
             config,
         })
     }
@@ -288,7 +325,7 @@ impl<S: AccelerationSpline> QuinticStream<S> {
     }
 
     fn stamp(&self, knot: usize) -> i64 {
-        self.stamps_ns[knot % self.stamps_ns.len()]
+        self.stamps_ns[knot & (self.stamps_ns.len() - 1)]
     }
 
     /// Adds one sample: `stamp_ns` strictly after the previous sample (also across resets),
@@ -316,6 +353,9 @@ impl<S: AccelerationSpline> QuinticStream<S> {
                 value,
             });
         }
+        if self.finished {
+            return Err(StreamError::Finished);
+        }
         if let Some(previous_ns) = self.last_stamp_ns
             && stamp_ns <= previous_ns
         {
@@ -333,7 +373,7 @@ impl<S: AccelerationSpline> QuinticStream<S> {
             (i128::from(stamp_ns) - i128::from(self.stamp(knot - 1))) as f64 * S_PER_NS
         };
         self.solver.push(spacing_s, accelerations)?;
-        let slot = knot % self.stamps_ns.len();
+        let slot = knot & (self.stamps_ns.len() - 1);
         self.stamps_ns[slot] = stamp_ns;
         self.last_stamp_ns = Some(stamp_ns);
         let mut outcome = PushOutcome::default();
@@ -346,6 +386,14 @@ impl<S: AccelerationSpline> QuinticStream<S> {
         let dropped_before = self.dropped_total;
         outcome.newly_settled = self.finalize_settled();
         outcome.dropped = (self.dropped_total - dropped_before) as usize;
+        // A solver that keeps more than `max_unsettled` knots open would outrun the stamp
+        // ring: refuse rather than mislabel segments (never happens with the exact solver).
+        if knot - self.finalized_knot >= self.stamps_ns.len() - self.config.lag_samples {
+            return Err(super::error::SplineError::CapacityExceeded {
+                capacity: self.stamps_ns.len(),
+            }
+            .into());
+        }
         self.update_lag_output();
         Ok(outcome)
     }
@@ -357,7 +405,13 @@ impl<S: AccelerationSpline> QuinticStream<S> {
         while self.finalized_knot + 1 < settled {
             let segment = self.finalized_knot + 1;
             if self.ring.len == self.ring.capacity {
-                self.ring.pop_front_into(&mut self.outbox);
+                if !self.ring.pop_front_into(&mut self.outbox) {
+                    // Outbox full (more settled in one call than its capacity): the oldest
+                    // leaves without being handed out; counted apart.
+                    self.ring.head = (self.ring.head + 1) % self.ring.capacity;
+                    self.ring.len -= 1;
+                    self.lost_total += 1;
+                }
                 self.dropped_total += 1;
             }
             let slot = self.ring.push_slot();
@@ -419,10 +473,59 @@ impl<S: AccelerationSpline> QuinticStream<S> {
         };
         let stamp_ns = self.stamp(knot);
         let mut out = std::mem::take(&mut self.lag_output);
-        if self.evaluate(stamp_ns, &mut out).is_ok() {
+        if knot >= self.finalized_knot {
+            self.provisional_knot_derivatives(knot, &mut out);
+            self.lag_stamp_ns = Some(stamp_ns);
+        } else if self.evaluate(stamp_ns, &mut out).is_ok() {
             self.lag_stamp_ns = Some(stamp_ns);
         }
         self.lag_output = out;
+    }
+
+    /// Derivatives at a knot of the provisional tail (the per-push output path): q and q'
+    /// by closed-form segment increments from the last settled knot, joints innermost.
+    fn provisional_knot_derivatives(&self, knot: usize, out: &mut [Derivatives]) {
+        let s = &self.solver;
+        for (j, d) in out.iter_mut().enumerate() {
+            d[0] = self.carry_position[j];
+            d[1] = self.carry_velocity[j];
+        }
+        for segment in self.finalized_knot + 1..=knot {
+            let h = s.spacing(segment);
+            let (h2, h3_24) = (h * h, h * h * h / 24.0);
+            let h4_360 = h2 * h2 / 360.0;
+            let (a0, a1) = (s.values_at(segment - 1), s.values_at(segment));
+            let (m0, m1) = (s.snaps_at(segment - 1), s.snaps_at(segment));
+            for (j, d) in out.iter_mut().enumerate() {
+                // q(h) − q(0) and q'(h) − q'(0) of the segment quintic (DESIGN.md §1).
+                d[0] += d[1] * h + h2 * (2.0 * a0[j] + a1[j]) / 6.0
+                    - h4_360 * (8.0 * m0[j] + 7.0 * m1[j]);
+                d[1] += h * (a0[j] + a1[j]) / 2.0 - h3_24 * (m0[j] + m1[j]);
+            }
+        }
+        let newest = s.knot_count() - 1;
+        let (a_k, m_k) = (s.values_at(knot), s.snaps_at(knot));
+        if knot < newest {
+            // The segment starting at the knot.
+            let h = s.spacing(knot + 1);
+            let (a1, m1) = (s.values_at(knot + 1), s.snaps_at(knot + 1));
+            for (j, d) in out.iter_mut().enumerate() {
+                d[2] = a_k[j];
+                d[3] = (a1[j] - a_k[j]) / h - h * (2.0 * m_k[j] + m1[j]) / 6.0;
+                d[4] = m_k[j];
+                d[5] = (m1[j] - m_k[j]) / h;
+            }
+        } else {
+            // The newest knot: the end of the last segment.
+            let h = s.spacing(knot);
+            let (a0, m0) = (s.values_at(knot - 1), s.snaps_at(knot - 1));
+            for (j, d) in out.iter_mut().enumerate() {
+                d[2] = a_k[j];
+                d[3] = (a_k[j] - a0[j]) / h + h * (m0[j] + 2.0 * m_k[j]) / 6.0;
+                d[4] = m_k[j];
+                d[5] = (m_k[j] - m0[j]) / h;
+            }
+        }
     }
 
     /// Derivatives 0..5 of every joint at the knot `lag_samples` behind the newest, with its
@@ -566,10 +669,18 @@ impl<S: AccelerationSpline> QuinticStream<S> {
         &self.solver
     }
 
+    /// Segments that left the ring without being handed out (only when one call settles more
+    /// segments than the hand-out buffer holds: `max_unsettled + 4`; 0 with the exact solver).
+    pub fn lost_count(&self) -> u64 {
+        self.lost_total
+    }
+
     /// Ends the current fit: the leading-edge condition becomes its end condition and every
-    /// provisional segment settles into the ring. Returns how many settled.
+    /// provisional segment settles into the ring. Returns how many settled. Pushing again
+    /// needs a [`reset`](Self::reset) (with the state to start from).
     pub fn finish(&mut self) -> usize {
         self.outbox.clear();
+        self.finished = true;
         if self.solver.knot_count() < self.solver.min_knots() {
             return 0;
         }
@@ -599,6 +710,7 @@ impl<S: AccelerationSpline> QuinticStream<S> {
         }
         let settled = self.finish();
         self.solver.reset();
+        self.finished = false;
         self.finalized_knot = 0;
         self.carry_position.copy_from_slice(position);
         self.carry_velocity.copy_from_slice(velocity);
