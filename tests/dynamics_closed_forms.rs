@@ -26,6 +26,18 @@ struct State {
     qdddd: Vec<f64>,
 }
 
+impl State {
+    fn derivatives(&self) -> JointDerivatives<'_> {
+        JointDerivatives {
+            q: &self.q,
+            qd: &self.qd,
+            qdd: &self.qdd,
+            qddd: &self.qddd,
+            qdddd: &self.qdddd,
+        }
+    }
+}
+
 fn random_state(rng: &mut Rng, n: usize) -> State {
     State {
         q: rng.vec(n, -3.2, 3.2),
@@ -48,18 +60,7 @@ fn two_tr_efforts_and_appell_function_match_the_seed() {
     let k = M3 * A2;
     for _ in 0..STATES {
         let x = random_state(&mut rng, 3);
-        let out = dynamics::evaluate(
-            &model,
-            &mut data,
-            &JointDerivatives {
-                q: &x.q,
-                qd: &x.qd,
-                qdd: &x.qdd,
-                qddd: &x.qddd,
-                qdddd: &x.qdddd,
-            },
-        )
-        .unwrap();
+        let out = dynamics::evaluate(&model, &mut data, &x.derivatives()).unwrap();
         let (s, c) = x.q[2].sin_cos();
         let (d1, d2, d3) = (x.qd[0], x.qd[1], x.qd[2]);
         let _ = (d1, d2);
@@ -128,18 +129,7 @@ fn fanuc_single_rotation_energies_match_the_seed() {
     let mut rng = Rng::new(0xFA0C);
     for _ in 0..STATES {
         let x = random_state(&mut rng, 1);
-        let out = dynamics::evaluate(
-            &model,
-            &mut data,
-            &JointDerivatives {
-                q: &x.q,
-                qd: &x.qd,
-                qdd: &x.qdd,
-                qddd: &x.qddd,
-                qdddd: &x.qdddd,
-            },
-        )
-        .unwrap();
+        let out = dynamics::evaluate(&model, &mut data, &x.derivatives()).unwrap();
         let (w, a, jk, sn) = (x.qd[0], x.qdd[0], x.qddd[0], x.qdddd[0]);
         let e0 = 0.5 * j * w * w;
         let e1 = 0.5 * j * (a * a + w.powi(4));

@@ -131,7 +131,7 @@ fn kinetic_energy_rate(model: &Model, s: &State) -> f64 {
         .map(|j| Jet::from_derivatives(&[s.d[0][j], s.d[1][j], s.d[2][j], s.d[3][j], s.d[4][j]]))
         .collect();
     let mut poses = vec![BodyPose::<Jet<5>>::identity(); model.bodies().len()];
-    forward_kinematics(model, &path, &mut poses);
+    forward_kinematics(model, &path, &mut poses).unwrap();
     let mut e0 = Jet::<5>::zero();
     for (pose, body) in poses.iter().zip(model.bodies()) {
         let cd = [
@@ -364,7 +364,7 @@ fn external_wrench_enters_as_minus_jacobian_transpose() {
             .map(|j| Jet::from_derivatives(&[s.d[0][j], s.d[1][j], s.d[2][j]]))
             .collect();
         let mut poses = vec![BodyPose::<Jet<3>>::identity(); model.bodies().len()];
-        forward_kinematics(&model, &path, &mut poses);
+        forward_kinematics(&model, &path, &mut poses).unwrap();
         let pose = &poses[w.body];
         let p = pose.origin + pose.rotation.mul_const_vec(&point);
         let v = [p.x.coeffs[1], p.y.coeffs[1], p.z.coeffs[1]];
@@ -403,6 +403,7 @@ fn jet_rnea_value_equals_f64_rnea() {
             let j = |v: &Vec<f64>| v.iter().map(|&x| Jet::<1>::constant(x)).collect::<Vec<_>>();
             let order0 =
                 hodyn::dynamics::rnea_in(&model, &mut ws1, &j(&s.d[0]), &j(&s.d[1]), &j(&s.d[2]))
+                    .unwrap()
                     .iter()
                     .map(|x| x.coeffs[0])
                     .collect::<Vec<_>>();
@@ -412,4 +413,33 @@ fn jet_rnea_value_equals_f64_rnea() {
             }
         }
     }
+}
+
+#[test]
+fn wrong_sizes_are_errors_not_panics() {
+    let model = load(ARM, &ModelConfig::default());
+    let other = load("robots/two_tr.urdf", &ModelConfig::default());
+    let mut data = Data::new(&model);
+    let six = [0.0; 6];
+    let seven = [0.0; 7];
+    let err = dynamics::rnea(&model, &mut data, &seven, &six, &seven).unwrap_err();
+    assert_eq!(err.to_string(), "qd has 6 values, the model has 7 joints");
+    let mut ws = hodyn::dynamics::RneaWorkspace::<Jet<3>>::new(&other);
+    let z = [Jet::<3>::zero(); 7];
+    assert!(hodyn::dynamics::rnea_in(&model, &mut ws, &z, &z, &z).is_err());
+    let mut poses = vec![BodyPose::<f64>::identity(); 3];
+    assert!(forward_kinematics(&model, &seven, &mut poses).is_err());
+    let mut other_data = Data::new(&other);
+    let x = JointDerivatives {
+        q: &seven,
+        qd: &seven,
+        qdd: &seven,
+        qddd: &seven,
+        qdddd: &seven,
+    };
+    assert!(dynamics::evaluate(&model, &mut other_data, &x).is_err());
+    let nan = [0.0, 0.0, f64::NAN, 0.0, 0.0, 0.0, 0.0];
+    let err =
+        dynamics::evaluate(&model, &mut data, &JointDerivatives { qddd: &nan, ..x }).unwrap_err();
+    assert!(err.to_string().contains("qddd[2]"), "{err}");
 }

@@ -109,7 +109,7 @@ pub fn acceleration_energies<const K: usize>(
             };
         }
     }
-    forward_kinematics(model, &ws.q, &mut ws.poses);
+    forward_kinematics(model, &ws.q, &mut ws.poses)?;
     let mut total = 0.0;
     for ((pose, body), e) in ws.poses.iter().zip(&model.bodies).zip(&mut ws.per_body) {
         *e = body_energy(pose, body.mass, &body.planar_inertia_about_com.m, order);

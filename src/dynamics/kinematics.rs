@@ -2,6 +2,7 @@
 //! With `S = Jet<K>` and joint values that are Taylor jets of the joint path `q(t)`, the result
 //! holds the time derivatives of the poses up to order `K − 1`.
 
+use super::error::DynamicsError;
 use super::jet::Scalar;
 use super::model::{Body, JointKind, Model};
 use super::spatial::{Mat3, Vec3};
@@ -38,9 +39,26 @@ pub(crate) fn joint_value<S: Scalar>(body: &Body, q: &[S]) -> S {
     }
 }
 
-/// Forward kinematics into `poses` (one per body). `q.len()` must be `model.nq()` and
-/// `poses.len()` the number of bodies; callers check (see [`super::evaluate`]).
-pub fn forward_kinematics<S: Scalar>(model: &Model, q: &[S], poses: &mut [BodyPose<S>]) {
+/// Forward kinematics into `poses` (one per body, in [`Model::bodies`] order). `q` needs
+/// `model.nq()` entries and `poses` one per body, else an error.
+pub fn forward_kinematics<S: Scalar>(
+    model: &Model,
+    q: &[S],
+    poses: &mut [BodyPose<S>],
+) -> Result<(), DynamicsError> {
+    if q.len() != model.nq() {
+        return Err(DynamicsError::Length {
+            field: "q",
+            got: q.len(),
+            expected: model.nq(),
+        });
+    }
+    if poses.len() != model.bodies.len() {
+        return Err(DynamicsError::WorkspaceMismatch {
+            got: poses.len(),
+            expected: model.bodies.len(),
+        });
+    }
     for (i, body) in model.bodies.iter().enumerate() {
         let x = &body.parent_from_joint;
         let (joint_rotation, joint_origin) = match body.parent {
@@ -74,4 +92,5 @@ pub fn forward_kinematics<S: Scalar>(model: &Model, q: &[S], poses: &mut [BodyPo
             com,
         };
     }
+    Ok(())
 }

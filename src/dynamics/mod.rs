@@ -140,7 +140,7 @@ pub fn rnea<'d>(
     check_input("q", q, nq)?;
     check_input("qd", v, nq)?;
     check_input("qdd", a, nq)?;
-    Ok(rnea_in(model, &mut data.rnea_f64, q, v, a))
+    rnea_in(model, &mut data.rnea_f64, q, v, a)
 }
 
 /// Efforts `Q, Q', Q''` and energies `E^(0..=3)` (total and per body) at one instant.
@@ -170,14 +170,14 @@ pub fn evaluate<'d>(
         &data.q_jet,
         &data.v_jet,
         &data.a_jet,
-    );
+    )?;
     let out = &mut data.output;
     for (j, e) in effort.iter().enumerate() {
         out.effort[j] = e.coeffs[0];
         out.effort_first_derivative[j] = e.coeffs[1];
         out.effort_second_derivative[j] = 2.0 * e.coeffs[2];
     }
-    forward_kinematics(model, &data.path_jet, &mut data.poses);
+    forward_kinematics(model, &data.path_jet, &mut data.poses)?;
     out.energy = [0.0; 4];
     for ((pose, body), per_body) in data
         .poses

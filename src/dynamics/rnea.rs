@@ -4,6 +4,7 @@
 //! `Q = M(q) q'' + C(q, q') q' + g(q) − Jᵀ F_ext`. With `S = Jet<K>` and inputs that are the Taylor
 //! jets of `q(t)`, `q'(t)`, `q''(t)`, the output is the Taylor jet of `Q(t)`: `Q, Q', Q''/2, …`.
 
+use super::error::DynamicsError;
 use super::jet::Scalar;
 use super::kinematics::joint_value;
 use super::model::{JointKind, Model};
@@ -97,15 +98,32 @@ fn joint_to_body<S: Scalar>(m: &Motion<S>, kind: JointKind, cs: (S, S)) -> Motio
     }
 }
 
-/// Inverse dynamics into the workspace; returns the effort per coordinate.
-/// `q`, `v`, `a` must have `model.nq()` entries and `ws` must be made for `model` (callers check).
+/// Inverse dynamics into the workspace; returns the effort per coordinate. `q`, `v`, `a` need
+/// `model.nq()` entries and `ws` must be made for `model`, else an error (nothing is checked
+/// for finiteness here: see [`super::rnea`]).
 pub fn rnea_in<'w, S: Scalar>(
     model: &Model,
     ws: &'w mut RneaWorkspace<S>,
     q: &[S],
     v: &[S],
     a: &[S],
-) -> &'w [S] {
+) -> Result<&'w [S], DynamicsError> {
+    if !ws.fits(model) {
+        return Err(DynamicsError::WorkspaceMismatch {
+            got: ws.velocity.len(),
+            expected: model.bodies.len(),
+        });
+    }
+    let nq = model.nq();
+    for (field, len) in [("q", q.len()), ("qd", v.len()), ("qdd", a.len())] {
+        if len != nq {
+            return Err(DynamicsError::Length {
+                field,
+                got: len,
+                expected: nq,
+            });
+        }
+    }
     let base_velocity = Motion {
         angular: Vec3::<S>::zero(),
         linear: Vec3::zero(),
@@ -233,5 +251,5 @@ pub fn rnea_in<'w, S: Scalar>(
         pf.force += force_parent;
         pf.moment += moment_parent;
     }
-    &ws.effort
+    Ok(&ws.effort)
 }
