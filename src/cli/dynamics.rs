@@ -20,7 +20,8 @@ pub struct DynamicsArgs {
     /// Robot description (URDF file). Geometry and meshes are ignored.
     #[arg(long)]
     pub urdf: PathBuf,
-    /// State JSON: {"name":[…],"q":[…],"qd":[…],"qdd":[…],"qddd":[…],"qdddd":[…]}.
+    /// State JSON: {"name":[…],"q":[…],"qd":[…],"qdd":[…],"qddd":[…],"qdddd":[…]}; name and q
+    /// are required, a missing derivative means zeros; names in any order (output: model order).
     #[arg(long)]
     pub state: PathBuf,
     /// Gravity in world (root link) coordinates, m/s².
