@@ -73,6 +73,10 @@ fn evaluation_allocates_nothing() {
         checksum += out.effort[0] + out.effort_second_derivative[6] + out.energy[3];
         checksum += dynamics::rnea(&model, &mut data, &q, &qd, &qdd).unwrap()[3];
         checksum += acceleration_energies(&model, &mut energy_ws, &derivatives, 3).unwrap();
+        checksum += dynamics::effort_parts(&model, &mut data, &x)
+            .unwrap()
+            .external
+            .effort[2];
     }
     // An error path must not allocate either (the error value is plain data).
     let short = JointDerivatives { q: &q[..6], ..x };

@@ -105,6 +105,25 @@ fn two_tr_efforts_and_appell_function_match_the_seed() {
             assert_close(*got, want, TOL, &format!("Q{}''", j + 1));
         }
         assert_close(out.energy[1], e1, TOL, "E1");
+        // The split: gravity acts on q2 only, (M2 + M3)·g, constant in time.
+        let parts = dynamics::effort_parts(&model, &mut data, &x.derivatives()).unwrap();
+        for (j, want) in [0.0, m23 * G, 0.0].into_iter().enumerate() {
+            assert_close(parts.gravity.effort[j], want, TOL, "gravity part");
+            assert_close(parts.gravity.first_derivative[j], 0.0, TOL, "gravity part'");
+            assert_close(
+                parts.gravity.second_derivative[j],
+                0.0,
+                TOL,
+                "gravity part''",
+            );
+            assert_eq!(parts.external.effort[j], 0.0);
+        }
+        assert_close(
+            parts.inertial.effort[1],
+            m23 * a2,
+            TOL,
+            "inertial part of Q2",
+        );
     }
 }
 

@@ -428,6 +428,20 @@ fn wrong_sizes_are_errors_not_panics() {
     let z = [Jet::<3>::zero(); 7];
     assert!(hodyn::dynamics::rnea_in(&model, &mut ws, &z, &z, &z).is_err());
     let mut poses = vec![BodyPose::<f64>::identity(); 3];
+    assert!(
+        dynamics::effort_parts(
+            &model,
+            &mut Data::new(&other),
+            &JointDerivatives {
+                q: &seven,
+                qd: &seven,
+                qdd: &seven,
+                qddd: &seven,
+                qdddd: &seven
+            }
+        )
+        .is_err()
+    );
     assert!(forward_kinematics(&model, &seven, &mut poses).is_err());
     let mut other_data = Data::new(&other);
     let x = JointDerivatives {
@@ -442,4 +456,81 @@ fn wrong_sizes_are_errors_not_panics() {
     let err =
         dynamics::evaluate(&model, &mut data, &JointDerivatives { qddd: &nan, ..x }).unwrap_err();
     assert!(err.to_string().contains("qddd[2]"), "{err}");
+}
+
+/// Q = inertial + gravity + external, each part with its own derivatives; the inertial part is
+/// the effort without gravity and load, the gravity part is RNEA(q, 0, 0) with gravity.
+#[test]
+fn effort_parts_sum_to_the_effort() {
+    let loaded = ModelConfig {
+        external_wrench: Some(ExternalWrench {
+            link: "link5_cover".into(),
+            force: [-4.0, 2.0, 9.0],
+            torque: [0.3, -0.2, 0.5],
+        }),
+        ..ModelConfig::default()
+    };
+    let model = load(ARM, &loaded);
+    let bare = load(ARM, &no_gravity());
+    let gravity_only = load(ARM, &ModelConfig::default());
+    let mut data = Data::new(&model);
+    let mut data_bare = Data::new(&bare);
+    let mut data_g = Data::new(&gravity_only);
+    let mut rng = Rng::new(0x9A27);
+    for _ in 0..STATES {
+        let s = State::random(&mut rng, 7, 1.0);
+        let total = evaluate(&model, &mut data, &s);
+        let parts = dynamics::effort_parts(&model, &mut data, &s.x())
+            .unwrap()
+            .clone();
+        let inertial = evaluate(&bare, &mut data_bare, &s);
+        let zero = [0.0; 7];
+        let g = dynamics::rnea(&gravity_only, &mut data_g, &s.d[0], &zero, &zero)
+            .unwrap()
+            .to_vec();
+        for j in 0..7 {
+            let series = [
+                (
+                    &total.effort,
+                    &parts.inertial.effort,
+                    &parts.gravity.effort,
+                    &parts.external.effort,
+                ),
+                (
+                    &total.effort_first_derivative,
+                    &parts.inertial.first_derivative,
+                    &parts.gravity.first_derivative,
+                    &parts.external.first_derivative,
+                ),
+                (
+                    &total.effort_second_derivative,
+                    &parts.inertial.second_derivative,
+                    &parts.gravity.second_derivative,
+                    &parts.external.second_derivative,
+                ),
+            ];
+            for (k, (t, i, gr, e)) in series.into_iter().enumerate() {
+                let scale = i[j].abs() + gr[j].abs() + e[j].abs();
+                assert_close(
+                    i[j] + gr[j] + e[j],
+                    t[j],
+                    1e-12 * scale.max(1.0),
+                    &format!("sum of parts, order {k}, joint {j}"),
+                );
+            }
+            assert_close(
+                parts.inertial.effort[j],
+                inertial.effort[j],
+                1e-12,
+                "inertial Q",
+            );
+            assert_close(
+                parts.inertial.second_derivative[j],
+                inertial.effort_second_derivative[j],
+                1e-12,
+                "inertial Q''",
+            );
+            assert_close(parts.gravity.effort[j], g[j], 1e-12, "gravity Q");
+        }
+    }
 }

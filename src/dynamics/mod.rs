@@ -24,7 +24,7 @@ pub use error::{DynamicsError, ModelError};
 pub use jet::{Jet, Scalar};
 pub use kinematics::{BodyPose, forward_kinematics};
 pub use model::{Body, ExternalWrench, JointKind, Model, ModelConfig};
-pub use rnea::{RneaWorkspace, rnea_in};
+pub use rnea::{RneaWorkspace, Terms, rnea_in, rnea_terms_in};
 
 /// Joint path derivatives at one instant, each with one entry per coordinate (model order).
 #[derive(Clone, Copy, Debug)]
@@ -51,6 +51,40 @@ pub struct Output {
     pub energy_per_body: Vec<[f64; 4]>,
 }
 
+/// `Q, Q', Q''` of one part of the effort, per coordinate.
+#[derive(Clone, Debug, PartialEq)]
+pub struct EffortSeries {
+    pub effort: Vec<f64>,
+    pub first_derivative: Vec<f64>,
+    pub second_derivative: Vec<f64>,
+}
+
+impl EffortSeries {
+    fn zeros(n: usize) -> Self {
+        Self {
+            effort: vec![0.0; n],
+            first_derivative: vec![0.0; n],
+            second_derivative: vec![0.0; n],
+        }
+    }
+    fn fill(&mut self, jets: &[Jet<RNEA_COEFFS>]) {
+        for (j, e) in jets.iter().enumerate() {
+            self.effort[j] = e.coeffs[0];
+            self.first_derivative[j] = e.coeffs[1];
+            self.second_derivative[j] = 2.0 * e.coeffs[2];
+        }
+    }
+}
+
+/// The effort split as `Q = inertial + gravity + external`: inertial `M q'' + C q'`, gravity
+/// `g(q)`, external `−Jᵀ F_ext`, each with its first two time derivatives. From [`effort_parts`].
+#[derive(Clone, Debug, PartialEq)]
+pub struct EffortParts {
+    pub inertial: EffortSeries,
+    pub gravity: EffortSeries,
+    pub external: EffortSeries,
+}
+
 /// Number of Taylor coefficients of the kinematics jets in [`evaluate`]: order 4 → `E^(0..=3)`.
 const KINEMATICS_COEFFS: usize = 5;
 /// Number of Taylor coefficients of the RNEA jets in [`evaluate`]: order 2 → `Q, Q', Q''`.
@@ -66,7 +100,9 @@ pub struct Data {
     a_jet: Vec<Jet<RNEA_COEFFS>>,
     path_jet: Vec<Jet<KINEMATICS_COEFFS>>,
     poses: Vec<BodyPose<Jet<KINEMATICS_COEFFS>>>,
+    zero_jet: Vec<Jet<RNEA_COEFFS>>,
     output: Output,
+    parts: EffortParts,
 }
 
 impl Data {
@@ -82,6 +118,12 @@ impl Data {
             a_jet: vec![zero3; n],
             path_jet: vec![Jet::from_coeffs([0.0; KINEMATICS_COEFFS]); n],
             poses: vec![BodyPose::identity(); bodies],
+            zero_jet: vec![zero3; n],
+            parts: EffortParts {
+                inertial: EffortSeries::zeros(n),
+                gravity: EffortSeries::zeros(n),
+                external: EffortSeries::zeros(n),
+            },
             output: Output {
                 effort: vec![0.0; n],
                 effort_first_derivative: vec![0.0; n],
@@ -106,6 +148,26 @@ impl Data {
                 expected: model.bodies.len(),
             })
         }
+    }
+}
+
+/// Checks the five arrays (length, finiteness).
+fn check_derivatives(x: &JointDerivatives, nq: usize) -> Result<(), DynamicsError> {
+    check_input("q", x.q, nq)?;
+    check_input("qd", x.qd, nq)?;
+    check_input("qdd", x.qdd, nq)?;
+    check_input("qddd", x.qddd, nq)?;
+    check_input("qdddd", x.qdddd, nq)
+}
+
+/// The Taylor jets of `q(t)` (order 4) and of `q, q', q''` (order 2) from the derivatives.
+fn fill_jets(data: &mut Data, x: &JointDerivatives) {
+    for j in 0..x.q.len() {
+        let (q, qd, qdd, qddd, qdddd) = (x.q[j], x.qd[j], x.qdd[j], x.qddd[j], x.qdddd[j]);
+        data.q_jet[j] = Jet::from_coeffs([q, qd, 0.5 * qdd]);
+        data.v_jet[j] = Jet::from_coeffs([qd, qdd, 0.5 * qddd]);
+        data.a_jet[j] = Jet::from_coeffs([qdd, qddd, 0.5 * qdddd]);
+        data.path_jet[j] = Jet::from_coeffs([q, qd, 0.5 * qdd, qddd / 6.0, qdddd / 24.0]);
     }
 }
 
@@ -151,19 +213,8 @@ pub fn evaluate<'d>(
     x: &JointDerivatives,
 ) -> Result<&'d Output, DynamicsError> {
     data.check(model)?;
-    let nq = model.nq();
-    check_input("q", x.q, nq)?;
-    check_input("qd", x.qd, nq)?;
-    check_input("qdd", x.qdd, nq)?;
-    check_input("qddd", x.qddd, nq)?;
-    check_input("qdddd", x.qdddd, nq)?;
-    for j in 0..nq {
-        let (q, qd, qdd, qddd, qdddd) = (x.q[j], x.qd[j], x.qdd[j], x.qddd[j], x.qdddd[j]);
-        data.q_jet[j] = Jet::from_coeffs([q, qd, 0.5 * qdd]);
-        data.v_jet[j] = Jet::from_coeffs([qd, qdd, 0.5 * qddd]);
-        data.a_jet[j] = Jet::from_coeffs([qdd, qddd, 0.5 * qdddd]);
-        data.path_jet[j] = Jet::from_coeffs([q, qd, 0.5 * qdd, qddd / 6.0, qdddd / 24.0]);
-    }
+    check_derivatives(x, model.nq())?;
+    fill_jets(data, x);
     let effort = rnea_in(
         model,
         &mut data.rnea_jet,
@@ -191,4 +242,57 @@ pub fn evaluate<'d>(
         }
     }
     Ok(&data.output)
+}
+
+/// The effort split into its inertial, gravity and external parts, each with `Q'` and `Q''`
+/// (three RNEA passes on jets; [`evaluate`] does one for the total). Allocates nothing.
+pub fn effort_parts<'d>(
+    model: &Model,
+    data: &'d mut Data,
+    x: &JointDerivatives,
+) -> Result<&'d EffortParts, DynamicsError> {
+    data.check(model)?;
+    check_derivatives(x, model.nq())?;
+    fill_jets(data, x);
+    let inertial_only = Terms {
+        gravity: false,
+        external: false,
+    };
+    let jets = rnea_terms_in(
+        model,
+        &mut data.rnea_jet,
+        &data.q_jet,
+        &data.v_jet,
+        &data.a_jet,
+        inertial_only,
+    )?;
+    data.parts.inertial.fill(jets);
+    // With q' = q'' = 0 only the chosen field term is left (the path q(t) still moves).
+    let gravity_only = Terms {
+        gravity: true,
+        external: false,
+    };
+    let jets = rnea_terms_in(
+        model,
+        &mut data.rnea_jet,
+        &data.q_jet,
+        &data.zero_jet,
+        &data.zero_jet,
+        gravity_only,
+    )?;
+    data.parts.gravity.fill(jets);
+    let external_only = Terms {
+        gravity: false,
+        external: true,
+    };
+    let jets = rnea_terms_in(
+        model,
+        &mut data.rnea_jet,
+        &data.q_jet,
+        &data.zero_jet,
+        &data.zero_jet,
+        external_only,
+    )?;
+    data.parts.external.fill(jets);
+    Ok(&data.parts)
 }

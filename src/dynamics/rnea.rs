@@ -98,6 +98,21 @@ fn joint_to_body<S: Scalar>(m: &Motion<S>, kind: JointKind, cs: (S, S)) -> Motio
     }
 }
 
+/// Which terms of `Q = M q'' + C q' + g − Jᵀ F_ext` the RNEA includes besides the inertial ones
+/// (with `v = a = 0` it gives the gravity or external part alone).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Terms {
+    pub gravity: bool,
+    pub external: bool,
+}
+
+impl Terms {
+    pub const ALL: Terms = Terms {
+        gravity: true,
+        external: true,
+    };
+}
+
 /// Inverse dynamics into the workspace; returns the effort per coordinate. `q`, `v`, `a` need
 /// `model.nq()` entries and `ws` must be made for `model`, else an error (nothing is checked
 /// for finiteness here: see [`super::rnea`]).
@@ -107,6 +122,18 @@ pub fn rnea_in<'w, S: Scalar>(
     q: &[S],
     v: &[S],
     a: &[S],
+) -> Result<&'w [S], DynamicsError> {
+    rnea_terms_in(model, ws, q, v, a, Terms::ALL)
+}
+
+/// [`rnea_in`] with a choice of the gravity and external-wrench terms.
+pub fn rnea_terms_in<'w, S: Scalar>(
+    model: &Model,
+    ws: &'w mut RneaWorkspace<S>,
+    q: &[S],
+    v: &[S],
+    a: &[S],
+    terms: Terms,
 ) -> Result<&'w [S], DynamicsError> {
     if !ws.fits(model) {
         return Err(DynamicsError::WorkspaceMismatch {
@@ -131,9 +158,13 @@ pub fn rnea_in<'w, S: Scalar>(
     // Gravity as a fictitious upward acceleration of the base.
     let base_acceleration = Motion {
         angular: Vec3::<S>::zero(),
-        linear: Vec3::from_const(&model.gravity).scale_const(-1.0),
+        linear: if terms.gravity {
+            Vec3::from_const(&model.gravity).scale_const(-1.0)
+        } else {
+            Vec3::zero()
+        },
     };
-    let with_wrench = model.external.is_some();
+    let with_wrench = terms.external && model.external.is_some();
     for (i, body) in model.bodies.iter().enumerate() {
         let qi = joint_value(body, q);
         let vi = v[body.coordinate] * body.multiplier;
