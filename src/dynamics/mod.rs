@@ -7,7 +7,7 @@
 //! - [`evaluate`]: from `q, q', q'', q''', q''''` at one instant, the efforts `Q, Q', Q''` (RNEA on
 //!   order-2 jets of `q(t), q'(t), q''(t)`) and the energies `E^(0..=3)`, total and per body
 //!   (forward kinematics on order-4 jets of `q(t)`). Allocates nothing.
-//! - [`rnea`]: plain `f64` inverse dynamics.
+//! - [`rnea()`]: plain `f64` inverse dynamics.
 //! - [`acceleration_energies`]: `E^(p)` for any order `p` the jet size and the supplied
 //!   derivatives allow.
 

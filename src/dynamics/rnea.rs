@@ -115,7 +115,7 @@ impl Terms {
 
 /// Inverse dynamics into the workspace; returns the effort per coordinate. `q`, `v`, `a` need
 /// `model.nq()` entries and `ws` must be made for `model`, else an error (nothing is checked
-/// for finiteness here: see [`super::rnea`]).
+/// for finiteness here: see [`super::rnea()`]).
 pub fn rnea_in<'w, S: Scalar>(
     model: &Model,
     ws: &'w mut RneaWorkspace<S>,
