@@ -8,6 +8,7 @@
 //!   order-2 jets of `q(t), q'(t), q''(t)`) and the energies `E^(0..=3)`, total and per body
 //!   (forward kinematics on order-4 jets of `q(t)`). Allocates nothing.
 //! - [`rnea()`]: plain `f64` inverse dynamics.
+//! - [`effort_parts`]: `Q, Q', Q''` split into inertial, gravity and external parts.
 //! - [`acceleration_energies`]: `E^(p)` for any order `p` the jet size and the supplied
 //!   derivatives allow.
 
