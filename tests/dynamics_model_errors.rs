@@ -241,3 +241,25 @@ fn unlisted_joints_are_locked_at_zero_or_their_value() {
     assert_eq!(model.bodies().len(), 1);
     assert_eq!(model.bodies()[0].link_name, "l2");
 }
+
+#[test]
+fn errors_about_an_element_carry_its_line() {
+    let line_of =
+        |text: &str, needle: &str| text.lines().position(|l| l.contains(needle)).unwrap() + 1;
+    let urdf = GOOD.replace(r#"<axis xyz="0 1 0"/>"#, r#"<axis xyz="0 0 0"/>"#);
+    let message = err(&urdf, &ModelConfig::default());
+    let line = line_of(&urdf, r#"<joint name="j2""#);
+    assert!(
+        message.starts_with(&format!("line {line}: joint \"j2\"")),
+        "{message}"
+    );
+    let urdf = GOOD.replace(r#"<mass value="0.5"/>"#, r#"<mass value="-0.5"/>"#);
+    let message = err(&urdf, &ModelConfig::default());
+    let line = line_of(&urdf, r#"<link name="l2""#);
+    assert!(
+        message.starts_with(&format!("line {line}: link \"l2\"")),
+        "{message}"
+    );
+    // Configuration errors have no line.
+    assert!(err(GOOD, &with_joints(&["nope"])).starts_with("joint list"));
+}

@@ -36,9 +36,11 @@ pub enum ModelError {
         "joint \"{joint}\" has type {kind}, which is not supported (revolute, continuous, prismatic, fixed)"
     )]
     UnsupportedJointType { joint: String, kind: String },
-    #[error("{element}: {field} is not finite ({value})")]
+    #[error("{kind} \"{name}\": {field} is not finite ({value})")]
     NonFinite {
-        element: String,
+        /// `"link"` or `"joint"`.
+        kind: &'static str,
+        name: String,
         field: &'static str,
         value: String,
     },
@@ -86,6 +88,33 @@ pub enum ModelError {
     UnknownWrenchLink(String),
     #[error("{0} is not finite")]
     NonFiniteConfig(String),
+    /// Another error, located at a line of the URDF text.
+    #[error("line {line}: {error}")]
+    AtLine { line: usize, error: Box<ModelError> },
+}
+
+impl ModelError {
+    /// The URDF element the error is about, as `("link" | "joint", name)`, if any.
+    pub fn element(&self) -> Option<(&'static str, &str)> {
+        use ModelError::*;
+        match self {
+            DuplicateLink(link)
+            | ZeroMassWithInertia(link)
+            | NegativeMass { link, .. }
+            | NegativeInertia { link, .. }
+            | Disconnected { link, .. } => Some(("link", link)),
+            DuplicateJoint(joint)
+            | ZeroAxis(joint)
+            | UnknownLink { joint, .. }
+            | UnsupportedJointType { joint, .. }
+            | MovesNoMass { joint, .. }
+            | MimicListed { joint, .. }
+            | BadMimicSource { joint, .. } => Some(("joint", joint)),
+            TwoParents { second, .. } => Some(("joint", second)),
+            NonFinite { kind, name, .. } => Some((kind, name)),
+            _ => None,
+        }
+    }
 }
 
 /// Why an evaluation could not run (inputs that do not fit the model).

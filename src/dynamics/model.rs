@@ -120,7 +120,18 @@ impl Model {
     pub fn from_urdf_str(urdf: &str, config: &ModelConfig) -> Result<Self, ModelError> {
         let robot = urdf_rs::read_from_string(urdf)
             .map_err(|e| ModelError::Urdf(e.to_string().replace('\n', " ")))?;
-        Self::from_urdf(&robot, config)
+        Self::from_urdf(&robot, config).map_err(|error| {
+            let line = error
+                .element()
+                .and_then(|(kind, name)| element_line(urdf, kind, name));
+            match line {
+                Some(line) => ModelError::AtLine {
+                    line,
+                    error: Box::new(error),
+                },
+                None => error,
+            }
+        })
     }
 
     /// Build the model from a parsed URDF.
@@ -192,7 +203,8 @@ fn kind_name(kind: &urdf_rs::JointType) -> String {
 }
 
 fn check_finite(
-    element: impl Fn() -> String,
+    kind: &'static str,
+    name: &str,
     field: &'static str,
     values: &[f64],
 ) -> Result<(), ModelError> {
@@ -200,11 +212,33 @@ fn check_finite(
         Ok(())
     } else {
         Err(ModelError::NonFinite {
-            element: element(),
+            kind,
+            name: name.to_owned(),
             field,
             value: format!("{values:?}"),
         })
     }
+}
+
+/// The 1-based line of the `<link>` or `<joint>` element named `name` in the URDF text: the
+/// first `name="…"` (or `'…'`) attribute whose enclosing tag opens with `<kind`.
+fn element_line(urdf: &str, kind: &str, name: &str) -> Option<usize> {
+    let opener = format!("<{kind}");
+    for quoted in [format!("name=\"{name}\""), format!("name='{name}'")] {
+        let mut from = 0;
+        while let Some(found) = urdf[from..].find(&quoted) {
+            let at = from + found;
+            let tag_start = urdf[..at].rfind('<')?;
+            let tag = &urdf[tag_start..at];
+            let opens_kind = tag.starts_with(&opener)
+                && tag[opener.len()..].starts_with(|c: char| c.is_whitespace());
+            if opens_kind && !tag.contains('>') {
+                return Some(urdf[..tag_start].matches('\n').count() + 1);
+            }
+            from = at + quoted.len();
+        }
+    }
+    None
 }
 
 impl<'a> Builder<'a> {
@@ -294,19 +328,20 @@ impl<'a> Builder<'a> {
     }
 
     fn validate_joint(joint: &urdf_rs::Joint) -> Result<(), ModelError> {
-        let element = || format!("joint \"{}\"", joint.name);
-        check_finite(element, "<origin xyz>", &joint.origin.xyz.0)?;
-        check_finite(element, "<origin rpy>", &joint.origin.rpy.0)?;
+        let name = joint.name.as_str();
+        check_finite("joint", name, "<origin xyz>", &joint.origin.xyz.0)?;
+        check_finite("joint", name, "<origin rpy>", &joint.origin.rpy.0)?;
         match joint.joint_type {
             urdf_rs::JointType::Fixed => {}
             ref k if is_movable(k) => {
-                check_finite(element, "<axis xyz>", &joint.axis.xyz.0)?;
+                check_finite("joint", name, "<axis xyz>", &joint.axis.xyz.0)?;
                 if Vec3::from_array(joint.axis.xyz.0).norm() == 0.0 {
                     return Err(ModelError::ZeroAxis(joint.name.clone()));
                 }
                 if let Some(mimic) = &joint.mimic {
                     check_finite(
-                        element,
+                        "joint",
+                        name,
                         "<mimic multiplier/offset>",
                         &[mimic.multiplier.unwrap_or(1.0), mimic.offset.unwrap_or(0.0)],
                     )?;
@@ -323,14 +358,29 @@ impl<'a> Builder<'a> {
     }
 
     fn validate_link(link: &urdf_rs::Link) -> Result<(), ModelError> {
-        let element = || format!("link \"{}\" <inertial>", link.name);
+        let name = link.name.as_str();
         let inertial = &link.inertial;
-        check_finite(element, "<origin xyz>", &inertial.origin.xyz.0)?;
-        check_finite(element, "<origin rpy>", &inertial.origin.rpy.0)?;
-        check_finite(element, "<mass value>", &[inertial.mass.value])?;
+        check_finite(
+            "link",
+            name,
+            "<inertial> <origin xyz>",
+            &inertial.origin.xyz.0,
+        )?;
+        check_finite(
+            "link",
+            name,
+            "<inertial> <origin rpy>",
+            &inertial.origin.rpy.0,
+        )?;
+        check_finite(
+            "link",
+            name,
+            "<inertial> <mass value>",
+            &[inertial.mass.value],
+        )?;
         let i = &inertial.inertia;
         let entries = [i.ixx, i.ixy, i.ixz, i.iyy, i.iyz, i.izz];
-        check_finite(element, "<inertia>", &entries)?;
+        check_finite("link", name, "<inertial> <inertia>", &entries)?;
         let mass = inertial.mass.value;
         if mass < 0.0 {
             return Err(ModelError::NegativeMass {
@@ -669,5 +719,19 @@ fn joint_motion(prismatic: bool, axis: &Vec3<f64>, value: f64) -> Transform {
             rotation: Mat3::from_axis_angle(axis, value),
             translation: Vec3::zero(),
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::element_line;
+
+    #[test]
+    fn element_lines_are_found_by_tag_and_name() {
+        let text = "<robot name=\"j1\">\n  <link name=\"j1\"/>\n  <joint type=\"fixed\"\n    name='j1'>\n</robot>";
+        assert_eq!(element_line(text, "link", "j1"), Some(2));
+        assert_eq!(element_line(text, "joint", "j1"), Some(3));
+        assert_eq!(element_line(text, "joint", "j2"), None);
+        assert_eq!(element_line(text, "link", "j"), None);
     }
 }
