@@ -131,7 +131,7 @@ fn kinetic_energy_rate(model: &Model, s: &State) -> f64 {
         .map(|j| Jet::from_derivatives(&[s.d[0][j], s.d[1][j], s.d[2][j], s.d[3][j], s.d[4][j]]))
         .collect();
     let mut poses = vec![BodyPose::<Jet<5>>::identity(); model.bodies().len()];
-    forward_kinematics(model, &path, &mut poses);
+    forward_kinematics(model, &path, &mut poses).unwrap();
     let mut e0 = Jet::<5>::zero();
     for (pose, body) in poses.iter().zip(model.bodies()) {
         let cd = [
@@ -364,7 +364,7 @@ fn external_wrench_enters_as_minus_jacobian_transpose() {
             .map(|j| Jet::from_derivatives(&[s.d[0][j], s.d[1][j], s.d[2][j]]))
             .collect();
         let mut poses = vec![BodyPose::<Jet<3>>::identity(); model.bodies().len()];
-        forward_kinematics(&model, &path, &mut poses);
+        forward_kinematics(&model, &path, &mut poses).unwrap();
         let pose = &poses[w.body];
         let p = pose.origin + pose.rotation.mul_const_vec(&point);
         let v = [p.x.coeffs[1], p.y.coeffs[1], p.z.coeffs[1]];
@@ -403,6 +403,7 @@ fn jet_rnea_value_equals_f64_rnea() {
             let j = |v: &Vec<f64>| v.iter().map(|&x| Jet::<1>::constant(x)).collect::<Vec<_>>();
             let order0 =
                 hodyn::dynamics::rnea_in(&model, &mut ws1, &j(&s.d[0]), &j(&s.d[1]), &j(&s.d[2]))
+                    .unwrap()
                     .iter()
                     .map(|x| x.coeffs[0])
                     .collect::<Vec<_>>();
@@ -410,6 +411,126 @@ fn jet_rnea_value_equals_f64_rnea() {
                 assert_eq!(order0[i].to_bits(), plain[i].to_bits(), "Jet<1> RNEA [{i}]");
                 assert_close(out.effort[i], plain[i], 1e-14, "Jet<3> value part");
             }
+        }
+    }
+}
+
+#[test]
+fn wrong_sizes_are_errors_not_panics() {
+    let model = load(ARM, &ModelConfig::default());
+    let other = load("robots/two_tr.urdf", &ModelConfig::default());
+    let mut data = Data::new(&model);
+    let six = [0.0; 6];
+    let seven = [0.0; 7];
+    let err = dynamics::rnea(&model, &mut data, &seven, &six, &seven).unwrap_err();
+    assert_eq!(err.to_string(), "qd has 6 values, the model has 7 joints");
+    let mut ws = hodyn::dynamics::RneaWorkspace::<Jet<3>>::new(&other);
+    let z = [Jet::<3>::zero(); 7];
+    assert!(hodyn::dynamics::rnea_in(&model, &mut ws, &z, &z, &z).is_err());
+    let mut poses = vec![BodyPose::<f64>::identity(); 3];
+    assert!(
+        dynamics::effort_parts(
+            &model,
+            &mut Data::new(&other),
+            &JointDerivatives {
+                q: &seven,
+                qd: &seven,
+                qdd: &seven,
+                qddd: &seven,
+                qdddd: &seven
+            }
+        )
+        .is_err()
+    );
+    assert!(forward_kinematics(&model, &seven, &mut poses).is_err());
+    let mut other_data = Data::new(&other);
+    let x = JointDerivatives {
+        q: &seven,
+        qd: &seven,
+        qdd: &seven,
+        qddd: &seven,
+        qdddd: &seven,
+    };
+    assert!(dynamics::evaluate(&model, &mut other_data, &x).is_err());
+    let nan = [0.0, 0.0, f64::NAN, 0.0, 0.0, 0.0, 0.0];
+    let err =
+        dynamics::evaluate(&model, &mut data, &JointDerivatives { qddd: &nan, ..x }).unwrap_err();
+    assert!(err.to_string().contains("qddd[2]"), "{err}");
+}
+
+/// Q = inertial + gravity + external, each part with its own derivatives; the inertial part is
+/// the effort without gravity and load, the gravity part is RNEA(q, 0, 0) with gravity.
+#[test]
+fn effort_parts_sum_to_the_effort() {
+    let loaded = ModelConfig {
+        external_wrench: Some(ExternalWrench {
+            link: "link5_cover".into(),
+            force: [-4.0, 2.0, 9.0],
+            torque: [0.3, -0.2, 0.5],
+        }),
+        ..ModelConfig::default()
+    };
+    let model = load(ARM, &loaded);
+    let bare = load(ARM, &no_gravity());
+    let gravity_only = load(ARM, &ModelConfig::default());
+    let mut data = Data::new(&model);
+    let mut data_bare = Data::new(&bare);
+    let mut data_g = Data::new(&gravity_only);
+    let mut rng = Rng::new(0x9A27);
+    for _ in 0..STATES {
+        let s = State::random(&mut rng, 7, 1.0);
+        let total = evaluate(&model, &mut data, &s);
+        let parts = dynamics::effort_parts(&model, &mut data, &s.x())
+            .unwrap()
+            .clone();
+        let inertial = evaluate(&bare, &mut data_bare, &s);
+        let zero = [0.0; 7];
+        let g = dynamics::rnea(&gravity_only, &mut data_g, &s.d[0], &zero, &zero)
+            .unwrap()
+            .to_vec();
+        for j in 0..7 {
+            let series = [
+                (
+                    &total.effort,
+                    &parts.inertial.effort,
+                    &parts.gravity.effort,
+                    &parts.external.effort,
+                ),
+                (
+                    &total.effort_first_derivative,
+                    &parts.inertial.first_derivative,
+                    &parts.gravity.first_derivative,
+                    &parts.external.first_derivative,
+                ),
+                (
+                    &total.effort_second_derivative,
+                    &parts.inertial.second_derivative,
+                    &parts.gravity.second_derivative,
+                    &parts.external.second_derivative,
+                ),
+            ];
+            for (k, (t, i, gr, e)) in series.into_iter().enumerate() {
+                let scale = i[j].abs() + gr[j].abs() + e[j].abs();
+                assert_close(
+                    i[j] + gr[j] + e[j],
+                    t[j],
+                    1e-12 * scale.max(1.0),
+                    &format!("sum of parts, order {k}, joint {j}"),
+                );
+            }
+            assert_close(
+                parts.inertial.effort[j],
+                inertial.effort[j],
+                1e-12,
+                "inertial Q",
+            );
+            assert_close(
+                parts.inertial.second_derivative[j],
+                inertial.effort_second_derivative[j],
+                1e-12,
+                "inertial Q''",
+            );
+            assert_close(parts.gravity.effort[j], g[j], 1e-12, "gravity Q");
         }
     }
 }
