@@ -363,14 +363,23 @@ impl BagReader {
                         ));
                     }
                 },
-                Record::Chunk { header, data } => {
-                    // Commit a chunk's records only if all of it decodes.
+                Record::Chunk { .. } => {
+                    // Commit a chunk's records only if all of it decodes and its CRC matches.
+                    // The mcap crate validates CRCs in its flattening reader: run it over this
+                    // one chunk record behind a magic.
+                    let mut single = Vec::with_capacity(mcap::MAGIC.len() + record_end - pos);
+                    single.extend_from_slice(mcap::MAGIC);
+                    single.extend_from_slice(&bytes[pos..record_end]);
                     let mut chunk_schemas = schemas.clone();
                     let mut chunk_channels = channels.clone();
                     let mut chunk_messages = Vec::new();
                     let outcome: Result<(), String> = (|| {
-                        let chunk = mcap::read::ChunkReader::new(header, &data)
-                            .map_err(|e| e.to_string())?;
+                        let chunk = mcap::read::ChunkFlattener::new_with_options(
+                            &single,
+                            mcap::read::Options::IgnoreEndMagic
+                                | mcap::read::Options::ValidateChunkCrcs,
+                        )
+                        .map_err(|e| e.to_string())?;
                         for inner in chunk {
                             match inner.map_err(|e| e.to_string())? {
                                 Record::Schema { header, data } => {

@@ -294,3 +294,29 @@ macro_rules! for_every_sample {
 
 /// Number of types `for_every_sample!` covers; tests compare it with `ALL_TYPES.len()`.
 pub const SAMPLED_TYPES: usize = 20;
+
+/// A seekable in-memory stream whose bytes can be looked at while a writer owns it: a
+/// snapshot is exactly what a reader would find if the writing process were killed then.
+#[derive(Clone, Default)]
+pub struct SharedBuffer(std::rc::Rc<std::cell::RefCell<std::io::Cursor<Vec<u8>>>>);
+
+impl SharedBuffer {
+    pub fn snapshot(&self) -> Vec<u8> {
+        self.0.borrow().get_ref().clone()
+    }
+}
+
+impl std::io::Write for SharedBuffer {
+    fn write(&mut self, buf: &[u8]) -> std::io::Result<usize> {
+        self.0.borrow_mut().write(buf)
+    }
+    fn flush(&mut self) -> std::io::Result<()> {
+        Ok(())
+    }
+}
+
+impl std::io::Seek for SharedBuffer {
+    fn seek(&mut self, pos: std::io::SeekFrom) -> std::io::Result<u64> {
+        self.0.borrow_mut().seek(pos)
+    }
+}
