@@ -172,6 +172,20 @@ fn the_same_messages_give_byte_identical_files() {
     assert_eq!(a, b);
     // And a different flush schedule changes chunking but not the content.
     let c = stream_of(3000, 0);
+    // Without flushes the chunk size bounds the chunks: several, each ≤ 1 MiB uncompressed.
+    let summary = mcap::Summary::read(&c).unwrap().unwrap();
+    assert!(
+        summary.chunk_indexes.len() >= 2,
+        "{} chunks",
+        summary.chunk_indexes.len()
+    );
+    for chunk in &summary.chunk_indexes {
+        assert!(
+            chunk.uncompressed_size <= 1024 * 1024,
+            "{}",
+            chunk.uncompressed_size
+        );
+    }
     let read = |bytes: Vec<u8>| -> Vec<(String, u64, Vec<u8>)> {
         let reader = BagReader::from_bytes(bytes, "memory").unwrap();
         reader
@@ -181,6 +195,21 @@ fn the_same_messages_give_byte_identical_files() {
             .collect()
     };
     assert_eq!(read(a), read(c));
+}
+
+#[test]
+fn typed_iteration_selects_and_decodes_one_type() {
+    let bytes = stream_of(10, 3);
+    let reader = BagReader::from_bytes(bytes, "memory").unwrap();
+    let inputs: Vec<JointAccelerations> = reader
+        .messages_of::<JointAccelerations>()
+        .map(|m| m.unwrap().1)
+        .collect();
+    assert_eq!(inputs.len(), 10);
+    for (i, input) in inputs.iter().enumerate() {
+        let stamp = 1_000_000 + i as u64 * 33_333_333;
+        assert_eq!(input, &bag_support::joint_accelerations(stamp as i64));
+    }
 }
 
 #[test]

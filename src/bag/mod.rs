@@ -22,22 +22,34 @@ pub use writer::BagWriter;
 
 use crate::msgs::CdrError;
 
+/// An error and its chain of sources on one line (mcap's I/O variant hides the io::Error in
+/// its source). Errors here keep their causes in the message rather than as `source()`, so a
+/// chain-printing caller (anyhow's `{:#}`) does not repeat them.
+fn with_sources(err: &dyn std::error::Error) -> String {
+    let mut text = err.to_string();
+    let mut source = err.source();
+    while let Some(cause) = source {
+        text.push_str(": ");
+        text.push_str(&cause.to_string());
+        source = cause.source();
+    }
+    text
+}
+
 /// Errors of the bag module; each names the file, topic or record concerned.
 #[derive(Debug, thiserror::Error)]
 pub enum BagError {
-    #[error("{path}: {source}")]
+    #[error("{path}: {cause}")]
     Io {
         path: PathBuf,
-        #[source]
-        source: std::io::Error,
+        cause: std::io::Error,
     },
     #[error("{source_name}: not an MCAP file: {reason}")]
     NotMcap { source_name: String, reason: String },
-    #[error("{context}: {source}")]
+    #[error("{context}: {}", with_sources(cause))]
     Mcap {
         context: String,
-        #[source]
-        source: mcap::McapError,
+        cause: mcap::McapError,
     },
     #[error("{source_name}: damaged at byte {offset}: {reason}")]
     Corrupt {
@@ -45,12 +57,8 @@ pub enum BagError {
         offset: u64,
         reason: String,
     },
-    #[error("topic {topic}: {source}")]
-    Cdr {
-        topic: String,
-        #[source]
-        source: CdrError,
-    },
+    #[error("topic {topic}: {cause}")]
+    Cdr { topic: String, cause: CdrError },
     #[error("topic {topic}: messages are {found}, not {expected}")]
     TypeMismatch {
         topic: String,

@@ -75,9 +75,9 @@ impl BagMessage {
                 found: self.channel.message_encoding.clone(),
             });
         }
-        msgs::decode_cdr(&self.data).map_err(|source| BagError::Cdr {
+        msgs::decode_cdr(&self.data).map_err(|cause| BagError::Cdr {
             topic: self.channel.topic.clone(),
-            source,
+            cause,
         })
     }
 }
@@ -173,9 +173,9 @@ impl BagReader {
     /// Reads the whole file. Fails only if it cannot be read or is not MCAP at all; a truncated
     /// or damaged file opens, with [`truncation`](Self::truncation) saying what is missing.
     pub fn open(path: &Path) -> Result<Self, BagError> {
-        let bytes = std::fs::read(path).map_err(|source| BagError::Io {
+        let bytes = std::fs::read(path).map_err(|cause| BagError::Io {
             path: PathBuf::from(path),
-            source,
+            cause,
         })?;
         Self::from_bytes(bytes, &path.display().to_string())
     }
@@ -247,9 +247,9 @@ impl BagReader {
         }
         for index in &summary.metadata_indexes {
             let metadata =
-                mcap::read::metadata(&self.bytes, index).map_err(|source| BagError::Mcap {
+                mcap::read::metadata(&self.bytes, index).map_err(|cause| BagError::Mcap {
                     context: format!("{}: reading metadata record `{}`", self.name, index.name),
-                    source,
+                    cause,
                 })?;
             self.metadata.push(metadata);
         }
@@ -497,15 +497,28 @@ impl BagReader {
         }
     }
 
+    /// The messages whose schema is `T` (on any topic), decoded, in log-time order.
+    pub fn messages_of<T: RosMessage>(
+        &self,
+    ) -> impl Iterator<Item = Result<(BagMessage, T), BagError>> + '_ {
+        self.messages().filter_map(|message| match message {
+            Err(err) => Some(Err(err)),
+            Ok(message) if message.schema_name() == T::TYPE_NAME => {
+                Some(message.decode::<T>().map(|decoded| (message, decoded)))
+            }
+            Ok(_) => None,
+        })
+    }
+
     /// Every message in log-time order (file order among equal log times).
     pub fn messages(&self) -> Messages<'_> {
         let inner = match &self.content {
             Content::Linear(messages) => MessagesInner::Linear(messages.iter()),
             Content::Indexed(summary) => match IndexedReader::new(summary) {
                 Ok(reader) => MessagesInner::Indexed(Box::new(reader)),
-                Err(source) => MessagesInner::Failed(Some(BagError::Mcap {
+                Err(cause) => MessagesInner::Failed(Some(BagError::Mcap {
                     context: format!("{}: reading the chunk index", self.name),
-                    source,
+                    cause,
                 })),
             },
         };
@@ -546,10 +559,10 @@ impl Iterator for Messages<'_> {
         loop {
             let event = match indexed.next_event()? {
                 Ok(event) => event,
-                Err(source) => {
+                Err(cause) => {
                     let err = BagError::Mcap {
                         context: format!("{}: reading indexed messages", reader.name),
-                        source,
+                        cause,
                     };
                     self.inner = MessagesInner::Failed(None);
                     return Some(Err(err));
@@ -570,11 +583,11 @@ impl Iterator for Messages<'_> {
                             ),
                         )));
                     };
-                    if let Err(source) = indexed.insert_chunk_record_data(offset, chunk) {
+                    if let Err(cause) = indexed.insert_chunk_record_data(offset, chunk) {
                         self.inner = MessagesInner::Failed(None);
                         return Some(Err(BagError::Mcap {
                             context: format!("{}: chunk at byte {offset}", reader.name),
-                            source,
+                            cause,
                         }));
                     }
                 }

@@ -40,9 +40,9 @@ pub struct BagWriter<W: Write + Seek> {
 impl BagWriter<BufWriter<File>> {
     /// Creates (truncates) `path`.
     pub fn create(path: &Path) -> Result<Self, BagError> {
-        let file = File::create(path).map_err(|source| BagError::Io {
+        let file = File::create(path).map_err(|cause| BagError::Io {
             path: PathBuf::from(path),
-            source,
+            cause,
         })?;
         Self::with_name(BufWriter::new(file), path.display().to_string())
     }
@@ -63,9 +63,9 @@ impl<W: Write + Seek> BagWriter<W> {
             // Multi-threaded zstd keeps the open chunk inside the worker threads, so a kill
             // would lose it even after flush(); single-threaded streams it to the file.
             .compression_threads(0);
-        let mcap = options.create(out).map_err(|source| BagError::Mcap {
+        let mcap = options.create(out).map_err(|cause| BagError::Mcap {
             context: format!("{name}: writing the MCAP header"),
-            source,
+            cause,
         })?;
         Ok(Self {
             mcap,
@@ -78,7 +78,7 @@ impl<W: Write + Seek> BagWriter<W> {
 
     fn mcap_error(&self, what: String) -> impl FnOnce(mcap::McapError) -> BagError + use<W> {
         let context = format!("{}: {what}", self.name);
-        move |source| BagError::Mcap { context, source }
+        move |cause| BagError::Mcap { context, cause }
     }
 
     /// Adds `topic` carrying messages of type `T`, offered with `qos`. Adding the same topic
@@ -156,9 +156,9 @@ impl<W: Write + Seek> BagWriter<W> {
         }
         let mut payload = std::mem::take(&mut self.payload);
         payload.clear();
-        let encoded = msgs::encode_cdr_into(msg, &mut payload).map_err(|source| BagError::Cdr {
+        let encoded = msgs::encode_cdr_into(msg, &mut payload).map_err(|cause| BagError::Cdr {
             topic: topic.to_string(),
-            source,
+            cause,
         });
         let result = encoded.and_then(|()| self.write_cdr(topic, &payload, stamp_ns));
         self.payload = payload;
@@ -180,7 +180,7 @@ impl<W: Write + Seek> BagWriter<W> {
         let context = format!("{}: writing a message on {topic}", self.name);
         self.mcap
             .write_to_known_channel(&header, cdr)
-            .map_err(|source| BagError::Mcap { context, source })?;
+            .map_err(|cause| BagError::Mcap { context, cause })?;
         self.messages_written += 1;
         Ok(())
     }
@@ -207,9 +207,9 @@ impl<W: Write + Seek> BagWriter<W> {
             .map_err(self.mcap_error("writing the summary".to_string()))?;
         let mut out = self.mcap.into_inner();
         let name = std::mem::take(&mut self.name);
-        out.flush().map_err(|source| BagError::Mcap {
+        out.flush().map_err(|cause| BagError::Mcap {
             context: format!("{name}: flushing"),
-            source: source.into(),
+            cause: cause.into(),
         })?;
         Ok(out)
     }

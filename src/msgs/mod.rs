@@ -91,12 +91,11 @@ pub enum CdrError {
         type_name: &'static str,
         found: [u8; 2],
     },
-    #[error("{type_name}: CDR payload of {len} bytes is truncated or malformed: {source}")]
+    #[error("{type_name}: CDR payload of {len} bytes is truncated or malformed: {cause}")]
     Malformed {
         type_name: &'static str,
         len: usize,
-        #[source]
-        source: cdr_encoding::Error,
+        cause: cdr_encoding::Error,
     },
     #[error("{type_name}: {trailing} bytes after the end of the message in a {len}-byte payload")]
     TrailingBytes {
@@ -104,11 +103,10 @@ pub enum CdrError {
         len: usize,
         trailing: usize,
     },
-    #[error("{type_name}: CDR encoding failed: {source}")]
+    #[error("{type_name}: CDR encoding failed: {cause}")]
     Encode {
         type_name: &'static str,
-        #[source]
-        source: cdr_encoding::Error,
+        cause: cdr_encoding::Error,
     },
 }
 
@@ -118,10 +116,10 @@ pub fn encode_cdr_into<T: RosMessage>(msg: &T, out: &mut Vec<u8>) -> Result<(), 
     out.extend_from_slice(&CDR_LE_HEADER);
     // CDR alignment is relative to the first byte after the encapsulation header; the
     // serializer counts alignment from the bytes it wrote itself, so appending is correct.
-    cdr_encoding::to_writer::<T, byteorder::LittleEndian, _>(&mut *out, msg).map_err(|source| {
+    cdr_encoding::to_writer::<T, byteorder::LittleEndian, _>(&mut *out, msg).map_err(|cause| {
         CdrError::Encode {
             type_name: T::TYPE_NAME,
-            source,
+            cause,
         }
     })
 }
@@ -149,11 +147,11 @@ pub fn decode_cdr<T: RosMessage>(payload: &[u8]) -> Result<T, CdrError> {
     }
     let body = &payload[4..];
     let (value, consumed) =
-        cdr_encoding::from_bytes::<T, byteorder::LittleEndian>(body).map_err(|source| {
+        cdr_encoding::from_bytes::<T, byteorder::LittleEndian>(body).map_err(|cause| {
             CdrError::Malformed {
                 type_name,
                 len,
-                source,
+                cause,
             }
         })?;
     let trailing = body.len().saturating_sub(consumed);
