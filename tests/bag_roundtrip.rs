@@ -198,6 +198,35 @@ fn the_same_messages_give_byte_identical_files() {
 }
 
 #[test]
+fn a_topic_copied_from_another_file_keeps_schema_and_metadata() {
+    let source = BagReader::from_bytes(stream_of(5, 0), "source").unwrap();
+    let mut writer = BagWriter::new(Cursor::new(Vec::new())).unwrap();
+    for message in source.messages() {
+        let message = message.unwrap();
+        writer.add_topic_like(&message.channel).unwrap();
+        writer
+            .write_cdr(message.topic(), &message.data, message.log_time_ns)
+            .unwrap();
+    }
+    let copy = BagReader::from_bytes(writer.finish().unwrap().into_inner(), "copy").unwrap();
+    let strip = |c: &hodyn::bag::ChannelInfo| {
+        (
+            c.topic.clone(),
+            c.message_encoding.clone(),
+            c.metadata.clone(),
+            c.schema
+                .as_ref()
+                .map(|s| (s.name.clone(), s.encoding.clone(), s.data.clone())),
+        )
+    };
+    let a: Vec<_> = source.channels().values().map(|c| strip(c)).collect();
+    let b: Vec<_> = copy.channels().values().map(|c| strip(c)).collect();
+    assert_eq!(a, b);
+    let payloads = |r: &BagReader| r.messages().map(|m| m.unwrap().data).collect::<Vec<_>>();
+    assert_eq!(payloads(&source), payloads(&copy));
+}
+
+#[test]
 fn typed_iteration_selects_and_decodes_one_type() {
     let bytes = stream_of(10, 3);
     let reader = BagReader::from_bytes(bytes, "memory").unwrap();

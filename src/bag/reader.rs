@@ -205,7 +205,17 @@ impl BagReader {
             Ok(Some(summary)) => {
                 let message_count = summary.stats.as_ref().map(|s| s.message_count);
                 let indexed = !summary.chunk_indexes.is_empty() || message_count == Some(0);
-                indexed.then_some(summary)
+                // An index that points outside the file or not at chunk records is not used.
+                let sound = summary.chunk_indexes.iter().all(|index| {
+                    let start = usize::try_from(index.chunk_start_offset).ok();
+                    let end = index
+                        .chunk_start_offset
+                        .checked_add(index.chunk_length)
+                        .and_then(|end| usize::try_from(end).ok());
+                    matches!((start, end), (Some(start), Some(end))
+                        if end <= reader.bytes.len() && reader.bytes.get(start) == Some(&records::op::CHUNK))
+                });
+                (indexed && sound).then_some(summary)
             }
             _ => None,
         };

@@ -8,6 +8,7 @@ use std::path::{Path, PathBuf};
 use mcap::records::MessageHeader;
 
 use super::BagError;
+use super::reader::ChannelInfo;
 use super::schema::{self, QosProfile};
 use crate::msgs::{self, RosMessage};
 
@@ -105,6 +106,42 @@ impl<W: Write + Seek> BagWriter<W> {
         schema_text: &str,
         metadata: &BTreeMap<String, String>,
     ) -> Result<(), BagError> {
+        let schema = (schema::SCHEMA_ENCODING, schema_text.as_bytes());
+        self.register(
+            topic,
+            type_name,
+            Some(schema),
+            schema::MESSAGE_ENCODING,
+            metadata,
+        )
+    }
+
+    /// Adds a topic with the schema, encodings and metadata of a channel read from another
+    /// file (e.g. to copy a recording's inputs into a replay's output).
+    pub fn add_topic_like(&mut self, channel: &ChannelInfo) -> Result<(), BagError> {
+        let schema = channel
+            .schema
+            .as_ref()
+            .map(|s| (s.encoding.as_str(), s.data.as_slice()));
+        self.register(
+            &channel.topic,
+            channel.schema_name(),
+            schema,
+            &channel.message_encoding,
+            &channel.metadata,
+        )
+    }
+
+    /// Adds schema and channel unless the topic exists; `schema` is (encoding, data), named
+    /// `type_name`.
+    fn register(
+        &mut self,
+        topic: &str,
+        type_name: &str,
+        schema: Option<(&str, &[u8])>,
+        message_encoding: &str,
+        metadata: &BTreeMap<String, String>,
+    ) -> Result<(), BagError> {
         if let Some(existing) = self.topics.get(topic) {
             if existing.type_name == type_name {
                 return Ok(());
@@ -115,13 +152,16 @@ impl<W: Write + Seek> BagWriter<W> {
                 requested: type_name.to_string(),
             });
         }
-        let schema_id = self
-            .mcap
-            .add_schema(type_name, schema::SCHEMA_ENCODING, schema_text.as_bytes())
-            .map_err(self.mcap_error(format!("adding the schema of {type_name}")))?;
+        let schema_id = match schema {
+            Some((encoding, data)) => self
+                .mcap
+                .add_schema(type_name, encoding, data)
+                .map_err(self.mcap_error(format!("adding the schema of {type_name}")))?,
+            None => 0,
+        };
         let channel_id = self
             .mcap
-            .add_channel(schema_id, topic, schema::MESSAGE_ENCODING, metadata)
+            .add_channel(schema_id, topic, message_encoding, metadata)
             .map_err(self.mcap_error(format!("adding topic {topic}")))?;
         self.topics.insert(
             topic.to_string(),
