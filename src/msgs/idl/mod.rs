@@ -155,13 +155,24 @@ fn rust_field_type(field: &Field) -> String {
 }
 
 fn doc_comment(text: &str, indent: &str, out: &mut String) {
-    // The leading comment block of the definition becomes the type's doc comment.
-    for line in text.lines() {
-        let Some(comment) = line.trim_start().strip_prefix('#') else {
-            break;
-        };
-        let _ = writeln!(out, "{indent}///{comment}");
+    // The leading comment block of the definition becomes the type's doc comment, verbatim
+    // (it is not Markdown).
+    let comments: Vec<&str> = text
+        .lines()
+        .map_while(|line| line.trim_start().strip_prefix('#'))
+        .collect();
+    if comments.is_empty() {
+        return;
     }
+    let _ = writeln!(out, "{indent}/// ```text");
+    for comment in comments {
+        let _ = writeln!(
+            out,
+            "{indent}/// {}",
+            comment.strip_prefix(' ').unwrap_or(comment)
+        );
+    }
+    let _ = writeln!(out, "{indent}/// ```");
 }
 
 fn emit_message(def: &MessageDef, registry: &Registry, out: &mut String) -> Result<(), String> {
