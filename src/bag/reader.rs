@@ -75,9 +75,9 @@ impl BagMessage {
                 found: self.channel.message_encoding.clone(),
             });
         }
-        msgs::decode_cdr(&self.data).map_err(|source| BagError::Cdr {
+        msgs::decode_cdr(&self.data).map_err(|cause| BagError::Cdr {
             topic: self.channel.topic.clone(),
-            source,
+            cause,
         })
     }
 }
@@ -173,9 +173,9 @@ impl BagReader {
     /// Reads the whole file. Fails only if it cannot be read or is not MCAP at all; a truncated
     /// or damaged file opens, with [`truncation`](Self::truncation) saying what is missing.
     pub fn open(path: &Path) -> Result<Self, BagError> {
-        let bytes = std::fs::read(path).map_err(|source| BagError::Io {
+        let bytes = std::fs::read(path).map_err(|cause| BagError::Io {
             path: PathBuf::from(path),
-            source,
+            cause,
         })?;
         Self::from_bytes(bytes, &path.display().to_string())
     }
@@ -205,7 +205,17 @@ impl BagReader {
             Ok(Some(summary)) => {
                 let message_count = summary.stats.as_ref().map(|s| s.message_count);
                 let indexed = !summary.chunk_indexes.is_empty() || message_count == Some(0);
-                indexed.then_some(summary)
+                // An index that points outside the file or not at chunk records is not used.
+                let sound = summary.chunk_indexes.iter().all(|index| {
+                    let start = usize::try_from(index.chunk_start_offset).ok();
+                    let end = index
+                        .chunk_start_offset
+                        .checked_add(index.chunk_length)
+                        .and_then(|end| usize::try_from(end).ok());
+                    matches!((start, end), (Some(start), Some(end))
+                        if end <= reader.bytes.len() && reader.bytes.get(start) == Some(&records::op::CHUNK))
+                });
+                (indexed && sound).then_some(summary)
             }
             _ => None,
         };
@@ -247,9 +257,9 @@ impl BagReader {
         }
         for index in &summary.metadata_indexes {
             let metadata =
-                mcap::read::metadata(&self.bytes, index).map_err(|source| BagError::Mcap {
+                mcap::read::metadata(&self.bytes, index).map_err(|cause| BagError::Mcap {
                     context: format!("{}: reading metadata record `{}`", self.name, index.name),
-                    source,
+                    cause,
                 })?;
             self.metadata.push(metadata);
         }
@@ -363,14 +373,23 @@ impl BagReader {
                         ));
                     }
                 },
-                Record::Chunk { header, data } => {
-                    // Commit a chunk's records only if all of it decodes.
+                Record::Chunk { .. } => {
+                    // Commit a chunk's records only if all of it decodes and its CRC matches.
+                    // The mcap crate validates CRCs in its flattening reader: run it over this
+                    // one chunk record behind a magic.
+                    let mut single = Vec::with_capacity(mcap::MAGIC.len() + record_end - pos);
+                    single.extend_from_slice(mcap::MAGIC);
+                    single.extend_from_slice(&bytes[pos..record_end]);
                     let mut chunk_schemas = schemas.clone();
                     let mut chunk_channels = channels.clone();
                     let mut chunk_messages = Vec::new();
                     let outcome: Result<(), String> = (|| {
-                        let chunk = mcap::read::ChunkReader::new(header, &data)
-                            .map_err(|e| e.to_string())?;
+                        let chunk = mcap::read::ChunkFlattener::new_with_options(
+                            &single,
+                            mcap::read::Options::IgnoreEndMagic
+                                | mcap::read::Options::ValidateChunkCrcs,
+                        )
+                        .map_err(|e| e.to_string())?;
                         for inner in chunk {
                             match inner.map_err(|e| e.to_string())? {
                                 Record::Schema { header, data } => {
@@ -488,15 +507,28 @@ impl BagReader {
         }
     }
 
+    /// The messages whose schema is `T` (on any topic), decoded, in log-time order.
+    pub fn messages_of<T: RosMessage>(
+        &self,
+    ) -> impl Iterator<Item = Result<(BagMessage, T), BagError>> + '_ {
+        self.messages().filter_map(|message| match message {
+            Err(err) => Some(Err(err)),
+            Ok(message) if message.schema_name() == T::TYPE_NAME => {
+                Some(message.decode::<T>().map(|decoded| (message, decoded)))
+            }
+            Ok(_) => None,
+        })
+    }
+
     /// Every message in log-time order (file order among equal log times).
     pub fn messages(&self) -> Messages<'_> {
         let inner = match &self.content {
             Content::Linear(messages) => MessagesInner::Linear(messages.iter()),
             Content::Indexed(summary) => match IndexedReader::new(summary) {
                 Ok(reader) => MessagesInner::Indexed(Box::new(reader)),
-                Err(source) => MessagesInner::Failed(Some(BagError::Mcap {
+                Err(cause) => MessagesInner::Failed(Some(BagError::Mcap {
                     context: format!("{}: reading the chunk index", self.name),
-                    source,
+                    cause,
                 })),
             },
         };
@@ -537,10 +569,10 @@ impl Iterator for Messages<'_> {
         loop {
             let event = match indexed.next_event()? {
                 Ok(event) => event,
-                Err(source) => {
+                Err(cause) => {
                     let err = BagError::Mcap {
                         context: format!("{}: reading indexed messages", reader.name),
-                        source,
+                        cause,
                     };
                     self.inner = MessagesInner::Failed(None);
                     return Some(Err(err));
@@ -561,11 +593,11 @@ impl Iterator for Messages<'_> {
                             ),
                         )));
                     };
-                    if let Err(source) = indexed.insert_chunk_record_data(offset, chunk) {
+                    if let Err(cause) = indexed.insert_chunk_record_data(offset, chunk) {
                         self.inner = MessagesInner::Failed(None);
                         return Some(Err(BagError::Mcap {
                             context: format!("{}: chunk at byte {offset}", reader.name),
-                            source,
+                            cause,
                         }));
                     }
                 }

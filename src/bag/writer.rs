@@ -8,6 +8,7 @@ use std::path::{Path, PathBuf};
 use mcap::records::MessageHeader;
 
 use super::BagError;
+use super::reader::ChannelInfo;
 use super::schema::{self, QosProfile};
 use crate::msgs::{self, RosMessage};
 
@@ -40,9 +41,9 @@ pub struct BagWriter<W: Write + Seek> {
 impl BagWriter<BufWriter<File>> {
     /// Creates (truncates) `path`.
     pub fn create(path: &Path) -> Result<Self, BagError> {
-        let file = File::create(path).map_err(|source| BagError::Io {
+        let file = File::create(path).map_err(|cause| BagError::Io {
             path: PathBuf::from(path),
-            source,
+            cause,
         })?;
         Self::with_name(BufWriter::new(file), path.display().to_string())
     }
@@ -63,9 +64,9 @@ impl<W: Write + Seek> BagWriter<W> {
             // Multi-threaded zstd keeps the open chunk inside the worker threads, so a kill
             // would lose it even after flush(); single-threaded streams it to the file.
             .compression_threads(0);
-        let mcap = options.create(out).map_err(|source| BagError::Mcap {
+        let mcap = options.create(out).map_err(|cause| BagError::Mcap {
             context: format!("{name}: writing the MCAP header"),
-            source,
+            cause,
         })?;
         Ok(Self {
             mcap,
@@ -78,7 +79,7 @@ impl<W: Write + Seek> BagWriter<W> {
 
     fn mcap_error(&self, what: String) -> impl FnOnce(mcap::McapError) -> BagError + use<W> {
         let context = format!("{}: {what}", self.name);
-        move |source| BagError::Mcap { context, source }
+        move |cause| BagError::Mcap { context, cause }
     }
 
     /// Adds `topic` carrying messages of type `T`, offered with `qos`. Adding the same topic
@@ -105,6 +106,42 @@ impl<W: Write + Seek> BagWriter<W> {
         schema_text: &str,
         metadata: &BTreeMap<String, String>,
     ) -> Result<(), BagError> {
+        let schema = (schema::SCHEMA_ENCODING, schema_text.as_bytes());
+        self.register(
+            topic,
+            type_name,
+            Some(schema),
+            schema::MESSAGE_ENCODING,
+            metadata,
+        )
+    }
+
+    /// Adds a topic with the schema, encodings and metadata of a channel read from another
+    /// file (e.g. to copy a recording's inputs into a replay's output).
+    pub fn add_topic_like(&mut self, channel: &ChannelInfo) -> Result<(), BagError> {
+        let schema = channel
+            .schema
+            .as_ref()
+            .map(|s| (s.encoding.as_str(), s.data.as_slice()));
+        self.register(
+            &channel.topic,
+            channel.schema_name(),
+            schema,
+            &channel.message_encoding,
+            &channel.metadata,
+        )
+    }
+
+    /// Adds schema and channel unless the topic exists; `schema` is (encoding, data), named
+    /// `type_name`.
+    fn register(
+        &mut self,
+        topic: &str,
+        type_name: &str,
+        schema: Option<(&str, &[u8])>,
+        message_encoding: &str,
+        metadata: &BTreeMap<String, String>,
+    ) -> Result<(), BagError> {
         if let Some(existing) = self.topics.get(topic) {
             if existing.type_name == type_name {
                 return Ok(());
@@ -115,13 +152,16 @@ impl<W: Write + Seek> BagWriter<W> {
                 requested: type_name.to_string(),
             });
         }
-        let schema_id = self
-            .mcap
-            .add_schema(type_name, schema::SCHEMA_ENCODING, schema_text.as_bytes())
-            .map_err(self.mcap_error(format!("adding the schema of {type_name}")))?;
+        let schema_id = match schema {
+            Some((encoding, data)) => self
+                .mcap
+                .add_schema(type_name, encoding, data)
+                .map_err(self.mcap_error(format!("adding the schema of {type_name}")))?,
+            None => 0,
+        };
         let channel_id = self
             .mcap
-            .add_channel(schema_id, topic, schema::MESSAGE_ENCODING, metadata)
+            .add_channel(schema_id, topic, message_encoding, metadata)
             .map_err(self.mcap_error(format!("adding topic {topic}")))?;
         self.topics.insert(
             topic.to_string(),
@@ -156,9 +196,9 @@ impl<W: Write + Seek> BagWriter<W> {
         }
         let mut payload = std::mem::take(&mut self.payload);
         payload.clear();
-        let encoded = msgs::encode_cdr_into(msg, &mut payload).map_err(|source| BagError::Cdr {
+        let encoded = msgs::encode_cdr_into(msg, &mut payload).map_err(|cause| BagError::Cdr {
             topic: topic.to_string(),
-            source,
+            cause,
         });
         let result = encoded.and_then(|()| self.write_cdr(topic, &payload, stamp_ns));
         self.payload = payload;
@@ -180,7 +220,7 @@ impl<W: Write + Seek> BagWriter<W> {
         let context = format!("{}: writing a message on {topic}", self.name);
         self.mcap
             .write_to_known_channel(&header, cdr)
-            .map_err(|source| BagError::Mcap { context, source })?;
+            .map_err(|cause| BagError::Mcap { context, cause })?;
         self.messages_written += 1;
         Ok(())
     }
@@ -207,9 +247,9 @@ impl<W: Write + Seek> BagWriter<W> {
             .map_err(self.mcap_error("writing the summary".to_string()))?;
         let mut out = self.mcap.into_inner();
         let name = std::mem::take(&mut self.name);
-        out.flush().map_err(|source| BagError::Mcap {
+        out.flush().map_err(|cause| BagError::Mcap {
             context: format!("{name}: flushing"),
-            source: source.into(),
+            cause: cause.into(),
         })?;
         Ok(out)
     }
