@@ -27,7 +27,10 @@ fn main() -> ExitCode {
         .with_env_filter(tracing_subscriber::EnvFilter::from_default_env())
         .with_writer(std::io::stderr)
         .init();
-    let cli = Cli::parse();
+    let cli = match Cli::try_parse() {
+        Ok(cli) => cli,
+        Err(err) => return usage_error(err),
+    };
     let result: anyhow::Result<ExitCode> = match cli.command {
         Command::Fit(args) => cli::fit::run(&args),
         Command::Dynamics(args) => cli::dynamics::run(args),
@@ -37,6 +40,30 @@ fn main() -> ExitCode {
         Ok(code) => code,
         Err(err) => {
             eprintln!("hodyn: error: {err:#}");
+            ExitCode::from(2)
+        }
+    }
+}
+
+/// Help and version go to stdout as clap prints them; a usage error becomes one line on
+/// stderr (exit 2) that names the problem and where to read more.
+fn usage_error(err: clap::Error) -> ExitCode {
+    use clap::error::ErrorKind;
+    match err.kind() {
+        ErrorKind::DisplayHelp | ErrorKind::DisplayVersion => {
+            let _ = err.print();
+            ExitCode::SUCCESS
+        }
+        _ => {
+            let rendered = err.render().to_string();
+            let first = rendered.lines().next().unwrap_or("invalid arguments");
+            let subcommand = std::env::args().nth(1).filter(|a| !a.starts_with('-'));
+            let help =
+                subcommand.map_or("hodyn --help".to_owned(), |s| format!("hodyn {s} --help"));
+            eprintln!(
+                "hodyn: {}; see `{help}`",
+                first.trim_start_matches("error: ")
+            );
             ExitCode::from(2)
         }
     }

@@ -240,16 +240,77 @@ fn bad_option_values() {
     assert_bad(&[path, "--q0", "1,2,3"], &["--q0", "3 values for 2 joints"]);
     assert_bad(&[path, "--v0", "1,zz"], &["--v0", "item 2"]);
     assert_bad(&[path, "--basis", "chebyshev"], &["--basis"]);
-    assert_bad(&[path, "--smoothing", "auto"], &["not available yet"]);
-    assert_bad(&[path, "--smoothing", "0.01"], &["not available yet"]);
+    assert_bad(
+        &[path, "--smoothing", "auto"],
+        &["table1.csv", "at least 10"],
+    );
+    assert_bad(
+        &[path, "--smoothing", "0.01", "--start", "jerk=0"],
+        &["--start/--end do not apply"],
+    );
     assert_bad(&[path, "--smoothing", "lots"], &["--smoothing"]);
 }
 
 #[test]
 fn unknown_option() {
-    // clap's usage error: exit 2 naming the option (several lines: usage and tip).
     let file = fixture("table1.csv");
-    let out = fit(&[file.to_str().unwrap(), "--frobnicate"]);
-    assert_eq!(out.status.code(), Some(2));
-    assert!(String::from_utf8_lossy(&out.stderr).contains("--frobnicate"));
+    assert_bad(
+        &[file.to_str().unwrap(), "--frobnicate"],
+        &["--frobnicate", "hodyn fit --help"],
+    );
+}
+
+/// `--smoothing auto` through the CLI on the noisy benchmark motion (the `noisy` scenario: 0.5 %
+/// noise): knot snaps 24·c4 against the true snap on the interior [0.2 s, 1.5 s], rms relative
+/// to the peak. Issue 2's bound for the automatic mode is 15 % and 3× better than exact
+/// interpolation (the batch-level tests check the same on five seeds).
+#[test]
+fn smoothing_auto_beats_exact_interpolation_on_noisy_samples() {
+    use hodyn::synth::{START_STAMP_NS, Scenario};
+    let noisy = Scenario::Noisy.generate();
+    let mut csv = String::from("t,j3\n");
+    for s in &noisy.samples {
+        csv += &format!(
+            "{:?},{:?}\n",
+            (s.stamp_ns - START_STAMP_NS) as f64 * 1e-9,
+            s.acceleration[0]
+        );
+    }
+    let dir = std::env::temp_dir().join(format!("hodyn-cli-fit-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let path = dir.join("noisy.csv");
+    std::fs::write(&path, csv).unwrap();
+    let snap_error = |extra: &[&str]| -> f64 {
+        let mut args = vec![path.to_str().unwrap(), "--json"];
+        args.extend_from_slice(extra);
+        let out = fit(&args);
+        assert!(
+            out.status.success(),
+            "{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        let json: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+        let segments = json["joints"][0]["segments"].as_array().unwrap();
+        let peak = (0..=1000)
+            .map(|i| Scenario::FanucRotation.motion(1.7 * i as f64 / 1000.0)[0][4].abs())
+            .fold(0.0, f64::max);
+        let (mut sum, mut count) = (0.0, 0);
+        for seg in segments {
+            let t0 = seg["t0"].as_f64().unwrap();
+            if (0.2..=1.5).contains(&t0) {
+                let snap = 24.0 * seg["coeffs"][4].as_f64().unwrap();
+                sum += (snap - Scenario::FanucRotation.motion(t0)[0][4]).powi(2);
+                count += 1;
+            }
+        }
+        (sum / count as f64).sqrt() / peak
+    };
+    let smoothed = snap_error(&["--smoothing", "auto"]);
+    let exact = snap_error(&["--smoothing", "off"]);
+    assert!(smoothed <= 0.15, "auto smoothing snap rms error {smoothed}");
+    assert!(
+        exact >= 3.0 * smoothed,
+        "exact {exact} vs smoothed {smoothed}"
+    );
+    std::fs::remove_dir_all(&dir).ok();
 }

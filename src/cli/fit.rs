@@ -9,7 +9,13 @@ use std::path::PathBuf;
 use std::process::ExitCode;
 
 use anyhow::{Context, anyhow, bail};
+use hodyn::spline::smoothing::{Smoothing, smooth_joints};
 use hodyn::spline::{Basis, BatchConfig, EndCondition, QuinticSpline, boundary::min_intervals};
+
+const DEFAULT_START: &str = "jerk=0";
+const DEFAULT_END: &str = "not-a-knot";
+/// `auto` estimates the noise from high-order differences, which needs this many samples.
+const SMOOTHING_MIN_SAMPLES: usize = 10;
 use serde::Serialize;
 
 /// Fit the C4 quintic through acceleration samples from a CSV file and print its segments.
@@ -25,11 +31,15 @@ pub struct FitArgs {
     /// CSV file of acceleration samples.
     pub samples: PathBuf,
     /// Condition at the first sample: jerk=V, snap=V or not-a-knot.
-    #[arg(long, default_value = "jerk=0", allow_hyphen_values = true)]
-    pub start: String,
+    #[arg(long, allow_hyphen_values = true, value_name = "COND (default jerk=0)")]
+    pub start: Option<String>,
     /// Condition at the last sample: jerk=V, snap=V or not-a-knot.
-    #[arg(long, default_value = "not-a-knot", allow_hyphen_values = true)]
-    pub end: String,
+    #[arg(
+        long,
+        allow_hyphen_values = true,
+        value_name = "COND (default not-a-knot)"
+    )]
+    pub end: Option<String>,
     /// Initial positions q(t0), comma list in column order (default zeros).
     #[arg(long, allow_hyphen_values = true)]
     pub q0: Option<String>,
@@ -42,7 +52,8 @@ pub struct FitArgs {
     /// Coefficient basis: local (powers of t - t0) or global (powers of t).
     #[arg(long, default_value = "local")]
     pub basis: String,
-    /// Smoothing: off (exact interpolation), auto, or the noise level SIGMA of the samples.
+    /// Smoothing: off (exact interpolation), auto (noise estimated from the samples), gcv,
+    /// lambda=V, or the noise level SIGMA of the accelerations. Smoothing has natural ends.
     #[arg(long, default_value = "off")]
     pub smoothing: String,
     /// Print JSON instead of a table.
@@ -78,26 +89,29 @@ struct Samples {
 
 pub fn run(args: &FitArgs) -> anyhow::Result<ExitCode> {
     let file = args.samples.display().to_string();
-    let start = parse_end("--start", &args.start)?;
-    let end = parse_end("--end", &args.end)?;
+    let start = parse_end("--start", args.start.as_deref().unwrap_or(DEFAULT_START))?;
+    let end = parse_end("--end", args.end.as_deref().unwrap_or(DEFAULT_END))?;
     let basis = match args.basis.as_str() {
         "local" => Basis::Local,
         "global" => Basis::Global,
         other => bail!("--basis \"{other}\": use local or global"),
     };
-    match args.smoothing.as_str() {
-        "off" => {}
-        "auto" => bail!("--smoothing auto: smoothing is not available yet; use --smoothing off"),
-        sigma => match sigma.parse::<f64>() {
-            Ok(s) if s.is_finite() && s > 0.0 => {
-                bail!("--smoothing {sigma}: smoothing is not available yet; use --smoothing off")
-            }
-            _ => bail!("--smoothing \"{sigma}\": use off, auto or a positive noise level SIGMA"),
-        },
+    let smoothing: Smoothing = args.smoothing.parse().map_err(|e| {
+        anyhow!("--smoothing: {e}; use off, auto, gcv, lambda=V or a noise level SIGMA")
+    })?;
+    let smoothing_on = smoothing != Smoothing::Off;
+    if smoothing_on && (args.start.is_some() || args.end.is_some()) {
+        bail!(
+            "--start/--end do not apply with --smoothing {smoothing}: the smoothing spline has natural ends (snap 0)"
+        );
     }
     let samples = read_samples(&file)?;
     let joints = samples.names.len();
-    let needed = min_intervals(start, end) + 1;
+    let needed = if smoothing_on {
+        SMOOTHING_MIN_SAMPLES
+    } else {
+        min_intervals(start, end) + 1
+    };
     if samples.times.len() < needed {
         bail!(
             "{file}:{}:1: {} samples, but --start {start} and --end {end} need at least {needed}; add samples or use jerk=V or snap=V ends",
@@ -117,8 +131,40 @@ pub fn run(args: &FitArgs) -> anyhow::Result<ExitCode> {
     if let Some(text) = &args.end_position {
         config.end_position = Some(parse_list("--end-position", text, &samples.names)?);
     }
-    let fit = QuinticSpline::fit(&samples.times, &samples.accelerations, &config)
-        .with_context(|| format!("{file}: fit failed"))?;
+    let fit = if smoothing_on {
+        let smoothed = smooth_joints(&samples.times, &samples.accelerations, smoothing)
+            .with_context(|| format!("{file}: smoothing failed"))?;
+        let values: Vec<&[f64]> = smoothed
+            .joints
+            .iter()
+            .map(|j| j.solution.values.as_slice())
+            .collect();
+        let snaps: Vec<&[f64]> = smoothed
+            .joints
+            .iter()
+            .map(|j| j.solution.second_derivatives.as_slice())
+            .collect();
+        for (name, joint) in samples.names.iter().zip(&smoothed.joints) {
+            let sigma = joint
+                .sigma
+                .map_or_else(|| "-".to_owned(), |s| format!("{s:.6e}"));
+            eprintln!(
+                "hodyn fit: joint {name}: smoothing weight λ = {:.6e}, noise σ = {sigma}",
+                joint.lambda
+            );
+        }
+        QuinticSpline::from_acceleration_spline(
+            &samples.times,
+            &values,
+            &snaps,
+            &config.initial_position,
+            &config.initial_velocity,
+            config.end_position.as_deref(),
+        )
+    } else {
+        QuinticSpline::fit(&samples.times, &samples.accelerations, &config)
+    }
+    .with_context(|| format!("{file}: fit failed"))?;
     if args.json {
         let output = JsonFit {
             joints: samples
