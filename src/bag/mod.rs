@@ -39,10 +39,12 @@ fn with_sources(err: &dyn std::error::Error) -> String {
 /// Errors of the bag module; each names the file, topic or record concerned.
 #[derive(Debug, thiserror::Error)]
 pub enum BagError {
-    #[error("{path}: {cause}")]
+    /// (`source` is both in the message and the error source: print with `{}` or flatten before
+    /// chaining, as `hodyn recover` does, to avoid seeing it twice.)
+    #[error("{path}: {source}")]
     Io {
         path: PathBuf,
-        cause: std::io::Error,
+        source: std::io::Error,
     },
     #[error("{source_name}: not an MCAP file: {reason}")]
     NotMcap { source_name: String, reason: String },

@@ -173,9 +173,9 @@ impl BagReader {
     /// Reads the whole file. Fails only if it cannot be read or is not MCAP at all; a truncated
     /// or damaged file opens, with [`truncation`](Self::truncation) saying what is missing.
     pub fn open(path: &Path) -> Result<Self, BagError> {
-        let bytes = std::fs::read(path).map_err(|cause| BagError::Io {
+        let bytes = std::fs::read(path).map_err(|source| BagError::Io {
             path: PathBuf::from(path),
-            cause,
+            source,
         })?;
         Self::from_bytes(bytes, &path.display().to_string())
     }

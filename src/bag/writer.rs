@@ -41,9 +41,9 @@ pub struct BagWriter<W: Write + Seek> {
 impl BagWriter<BufWriter<File>> {
     /// Creates (truncates) `path`.
     pub fn create(path: &Path) -> Result<Self, BagError> {
-        let file = File::create(path).map_err(|cause| BagError::Io {
+        let file = File::create(path).map_err(|source| BagError::Io {
             path: PathBuf::from(path),
-            cause,
+            source,
         })?;
         Self::with_name(BufWriter::new(file), path.display().to_string())
     }
