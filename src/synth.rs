@@ -96,7 +96,7 @@ impl Scenario {
     pub fn joint_names(self) -> Vec<String> {
         match self {
             Scenario::FanucRotation | Scenario::FanucSuddenStop | Scenario::Noisy => {
-                vec!["joint_1".to_owned()]
+                vec!["j3".to_owned()]
             }
             Scenario::TwoTr => vec!["q1".to_owned(), "q2".to_owned(), "q3".to_owned()],
         }
@@ -248,8 +248,8 @@ mod tests {
         // Rest to rest up to jerk; snap and crackle are non-zero at the ends (p''''(0) = 840).
         assert_eq!(start[..4], [0.0; 4]);
         assert!((end[0] - FANUC_ANGLE_RAD).abs() < 1e-12);
-        for k in 1..4 {
-            assert!(end[k].abs() < 1e-9, "order {k} at end: {}", end[k]);
+        for (k, value) in end.iter().enumerate().take(4).skip(1) {
+            assert!(value.abs() < 1e-9, "order {k} at end: {value}");
         }
         for t in [0.1, 0.5, 0.85, 1.3, 1.6] {
             check_derivative_chain(|t| rest_to_rest(FANUC_ANGLE_RAD, FANUC_DURATION_S, t), t);

@@ -1,4 +1,698 @@
 //! Samples in, output messages out. Time comes from message stamps only, never from the wall
 //! clock, so live and replayed runs give identical outputs.
+//!
+//! [`Pipeline::process`] takes one `JointAccelerations` sample and appends every output message
+//! it causes (DESIGN.md §4 "Output timing"):
+//!
+//! - **Per sample** (`output.rate_hz` = 0): each accepted sample eventually yields exactly one
+//!   `JointHigherDerivatives` (+ `AccelerationEnergies` and `HigherOrderTorques` with a robot
+//!   model) and one `sensor_msgs/JointState` (position, velocity, effort = Q with a model), stamped
+//!   at its own knot and emitted when `spline.lag_samples` newer samples have arrived; the last
+//!   `lag` of a fit are emitted when it ends (gap, reset, [`finish`](Pipeline::finish)).
+//! - **On a grid** (`output.rate_hz` > 0): the same messages at every multiple of the period
+//!   (1e9 / rate_hz ns, rounded to whole ns) in absolute stamp time, each emitted once, as soon as
+//!   it is ≤ the knot `lag` behind the newest, by evaluating the spline between knots.
+//! - `SegmentArray`: after a sample (or the end of a fit) that settled segments, those segments
+//!   (one `Segment` per joint per interval, local basis); header stamp = end of the newest one.
+//! - `DiagnosticArray`: whenever an accepted sample's stamp reaches the next whole second of
+//!   stamp time (so at most once per second of data), the [`Counters`]; stamped with that sample.
+//!
+//! Output headers copy the `frame_id` of the latest accepted input.
+//!
+//! # Validation and gaps
+//! A sample is rejected (and counted by [`Rejection::reason`]) if its stamp is invalid, its joints
+//! do not map onto the tracked ones ([`validate::map_joints`]; another order is fine), a value is
+//! not finite, or its stamp is not after the previous accepted one. A rejected sample changes
+//! nothing else: the outputs equal those of the stream without it.
+//!
+//! A stamp more than `input.max_gap` after the previous one is **held** (one sample, no output):
+//! - the next valid sample continues from it (later, within max_gap) → the jump was real: the old
+//!   fit is finished (its held-back outputs emitted), a new fit starts at the held sample carrying
+//!   q and q' of the old fit's last knot, and `gap_restarts` counts it;
+//! - the next valid sample continues the old stream (within max_gap of the previous accepted
+//!   stamp) → the held stamp was an outlier: rejected as `stamp_outlier` (reported by
+//!   [`Pipeline::take_deferred_rejection`], since `process` returns the current sample's result);
+//! - neither → the jump is accepted as a gap restart and the sample is judged after it.
+//!
+//! At [`finish`](Pipeline::finish) a held sample is accepted as a gap restart.
+//!
+//! # Smoothing
+//! With `spline.smoothing` ≠ off, q'' is the streaming Reinsch smoothing spline
+//! ([`crate::spline::SmoothedStream`], natural at both ends). λ per joint is chosen once per run by
+//! the batch rule (`auto`: σ estimated from high-order differences, or the configured σ, then the
+//! discrepancy principle; `gcv`) on the first [`fit::SMOOTHING_BLOCK_SAMPLES`] accepted samples,
+//! which are held (no output) until the block is full — or the fit ends earlier, when λ comes from
+//! the samples so far (λ = 0, i.e. natural interpolation, if they are too few to estimate).
 
+pub mod diagnostics;
+pub mod fit;
+mod messages;
+mod services;
 pub mod validate;
+
+use std::collections::VecDeque;
+
+pub use diagnostics::Counters;
+pub use services::{MAX_REPLY_BYTES, ReplyLimits};
+pub use validate::Rejection;
+
+use crate::config::HodynConfig;
+use crate::dynamics::Model;
+use crate::msgs::diagnostic_msgs::msg::{DiagnosticArray, DiagnosticStatus};
+use crate::msgs::hodyn_msgs::msg::{
+    AccelerationEnergies, HigherOrderTorques, JointAccelerations, JointHigherDerivatives,
+    SegmentArray,
+};
+use crate::msgs::sensor_msgs::msg::JointState;
+use crate::spline::Derivatives;
+use crate::spline::cubic::AccelerationSpline;
+use crate::spline::smoothing::{Smoothing, lambda_from_initial_block};
+use fit::Fit;
+use messages::Robot;
+
+/// Why a pipeline cannot be built from a configuration.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum PipelineError {
+    #[error("spline parameters: {0}")]
+    Spline(String),
+    #[error("parameter `spline.smoothing`: {0}")]
+    Smoothing(String),
+    #[error(
+        "parameter `joints` {joints:?} does not match the robot model's movable joints {model:?} \
+         (same names, any order)"
+    )]
+    JointsMismatch {
+        joints: Vec<String>,
+        model: Vec<String>,
+    },
+    #[error("parameter `{name}` has {found} values but {expected} joints are tracked")]
+    InitialLength {
+        name: &'static str,
+        expected: usize,
+        found: usize,
+    },
+    #[error(
+        "parameters `initial.position`/`initial.velocity` need the joint order: set `joints` or give a robot model"
+    )]
+    InitialWithoutJoints,
+}
+
+/// One output message of the pipeline.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Output {
+    Derivatives(JointHigherDerivatives),
+    Energies(AccelerationEnergies),
+    Torques(HigherOrderTorques),
+    JointState(JointState),
+    Segments(SegmentArray),
+    Diagnostics(DiagnosticArray),
+}
+
+impl Output {
+    /// Every topic, in the order of the variants.
+    pub const TOPICS: [&'static str; 6] = [
+        "joint_higher_derivatives",
+        "acceleration_energies",
+        "higher_order_torques",
+        "estimated_joint_states",
+        "segments",
+        "/diagnostics",
+    ];
+
+    /// The topic, relative to the node's namespace (DESIGN.md §4), `/diagnostics` absolute.
+    pub fn topic(&self) -> &'static str {
+        Self::TOPICS[self.kind()]
+    }
+
+    /// Index of the variant (into [`TOPICS`](Self::TOPICS)).
+    pub fn kind(&self) -> usize {
+        match self {
+            Output::Derivatives(_) => 0,
+            Output::Energies(_) => 1,
+            Output::Torques(_) => 2,
+            Output::JointState(_) => 3,
+            Output::Segments(_) => 4,
+            Output::Diagnostics(_) => 5,
+        }
+    }
+
+    /// The header stamp, ns.
+    pub fn stamp_ns(&self) -> i64 {
+        let header = match self {
+            Output::Derivatives(m) => &m.header,
+            Output::Energies(m) => &m.header,
+            Output::Torques(m) => &m.header,
+            Output::JointState(m) => &m.header,
+            Output::Segments(m) => &m.header,
+            Output::Diagnostics(m) => &m.header,
+        };
+        header.stamp.as_nanos()
+    }
+}
+
+/// A sample held back because its stamp jumped further than `input.max_gap`.
+struct Held {
+    stamp_ns: i64,
+    accelerations: Vec<f64>,
+    frame_id: String,
+}
+
+const NS_PER_S: i64 = 1_000_000_000;
+
+/// The deterministic core of hodyn: see the module documentation.
+pub struct Pipeline {
+    config: HodynConfig,
+    smoothing: Smoothing,
+    /// λ per joint once chosen (smoothing only).
+    lambdas: Option<Vec<f64>>,
+    robot: Option<Robot>,
+    joints: Vec<String>,
+    fit: Option<Fit>,
+    /// Smoothing: samples of the initial block (stamp, accelerations in tracked order).
+    block: Vec<(i64, Vec<f64>)>,
+    /// q, q' at the first knot of the next fit.
+    start_position: Vec<f64>,
+    start_velocity: Vec<f64>,
+    max_gap_ns: i64,
+    grid_period_ns: i64,
+    last_stamp_ns: Option<i64>,
+    held: Option<Held>,
+    deferred: Option<Rejection>,
+    frame_id: String,
+    /// Per sample: stamps of the current fit's knots not yet output. Grid: the newest lag + 1.
+    knot_stamps: VecDeque<i64>,
+    next_grid_ns: Option<i64>,
+    next_diagnostics_ns: Option<i64>,
+    rejected_at_last_report: u64,
+    counters: Counters,
+    /// Outputs of a reset, emitted with the next process/finish.
+    pending: Vec<Output>,
+    order: Vec<usize>,
+    accelerations: Vec<f64>,
+    derivatives: Vec<Derivatives>,
+}
+
+impl Pipeline {
+    /// `model`: `None` = spline-only (no energies/torques, JointState without effort). Joints:
+    /// `config.joints`, else the model's joint order, else the first valid message's (then fixed).
+    pub fn new(config: &HodynConfig, model: Option<Model>) -> Result<Self, PipelineError> {
+        let smoothing: Smoothing = config.spline_smoothing.parse().map_err(
+            |e: crate::spline::smoothing::SmoothingError| PipelineError::Smoothing(e.to_string()),
+        )?;
+        let joints = if !config.joints.is_empty() {
+            config.joints.clone()
+        } else if let Some(model) = &model {
+            model.joint_names().to_vec()
+        } else {
+            Vec::new()
+        };
+        let robot = match model {
+            Some(model) => Some(
+                Robot::new(model, &joints)
+                    .map_err(|(joints, model)| PipelineError::JointsMismatch { joints, model })?,
+            ),
+            None => None,
+        };
+        let start = |name: &'static str, values: &[f64]| {
+            if values.is_empty() {
+                return Ok(vec![0.0; joints.len()]);
+            }
+            if joints.is_empty() {
+                return Err(PipelineError::InitialWithoutJoints);
+            }
+            if values.len() != joints.len() {
+                return Err(PipelineError::InitialLength {
+                    name,
+                    expected: joints.len(),
+                    found: values.len(),
+                });
+            }
+            Ok(values.to_vec())
+        };
+        let start_position = start("initial.position", &config.initial_position)?;
+        let start_velocity = start("initial.velocity", &config.initial_velocity)?;
+        // Check the spline settings now rather than at the first sample.
+        let probe = fit::stream_config(config, smoothing, &[0.0], &[0.0]);
+        fit::new_fit(probe, None).map_err(PipelineError::Spline)?;
+        let grid_period_ns = if config.output_rate_hz > 0.0 {
+            ((1e9 / config.output_rate_hz).round() as i64).max(1)
+        } else {
+            0
+        };
+        let mut pipeline = Self {
+            config: config.clone(),
+            smoothing,
+            lambdas: None,
+            robot,
+            joints: Vec::new(),
+            fit: None,
+            block: Vec::new(),
+            start_position,
+            start_velocity,
+            max_gap_ns: (config.input_max_gap_s * 1e9).min(i64::MAX as f64) as i64,
+            grid_period_ns,
+            last_stamp_ns: None,
+            held: None,
+            deferred: None,
+            frame_id: String::new(),
+            knot_stamps: VecDeque::new(),
+            next_grid_ns: None,
+            next_diagnostics_ns: None,
+            rejected_at_last_report: 0,
+            counters: Counters::default(),
+            pending: Vec::new(),
+            order: Vec::new(),
+            accelerations: Vec::new(),
+            derivatives: Vec::new(),
+        };
+        if !joints.is_empty() {
+            pipeline.adopt_joints(joints);
+        }
+        Ok(pipeline)
+    }
+
+    fn adopt_joints(&mut self, joints: Vec<String>) {
+        let n = joints.len();
+        self.start_position.resize(n, 0.0);
+        self.start_velocity.resize(n, 0.0);
+        self.derivatives = vec![[0.0; 6]; n];
+        self.accelerations = Vec::with_capacity(n);
+        self.order = Vec::with_capacity(n);
+        self.joints = joints;
+    }
+
+    /// The tracked joints, in output order (empty until known).
+    pub fn joint_names(&self) -> &[String] {
+        &self.joints
+    }
+
+    /// The counters (also published in the diagnostics).
+    pub fn counters(&self) -> &Counters {
+        &self.counters
+    }
+
+    /// Whether a robot model is loaded (else spline-only).
+    pub fn has_model(&self) -> bool {
+        self.robot.is_some()
+    }
+
+    /// The configuration the pipeline runs with.
+    pub fn config(&self) -> &HodynConfig {
+        &self.config
+    }
+
+    /// One input sample; appends every output it causes to `out`. An invalid sample returns
+    /// `Err(Rejection)`, is counted by reason and changes nothing else.
+    pub fn process(
+        &mut self,
+        input: &JointAccelerations,
+        out: &mut Vec<Output>,
+    ) -> Result<(), Rejection> {
+        out.append(&mut self.pending);
+        let before = out.len();
+        let result = self.process_valid(input, out);
+        if let Err(rejection) = &result {
+            self.count_rejection(rejection);
+        }
+        self.counters.outputs += (out.len() - before) as u64;
+        result
+    }
+
+    /// Counts an input the adapter could not decode (reason `malformed_cdr`) and returns the
+    /// rejection for its log line.
+    pub fn reject_malformed(&mut self, message: impl Into<String>) -> Rejection {
+        let rejection = Rejection::MalformedCdr {
+            message: message.into(),
+        };
+        self.count_rejection(&rejection);
+        rejection
+    }
+
+    /// The `stamp_outlier` rejection of an earlier, held sample that the last `process` call
+    /// resolved (counted already), for the adapter's log.
+    pub fn take_deferred_rejection(&mut self) -> Option<Rejection> {
+        self.deferred.take()
+    }
+
+    fn count_rejection(&mut self, rejection: &Rejection) {
+        self.counters.rejected[rejection.reason_index()] += 1;
+    }
+
+    fn process_valid(
+        &mut self,
+        input: &JointAccelerations,
+        out: &mut Vec<Output>,
+    ) -> Result<(), Rejection> {
+        let stamp_ns = validate::stamp_ns(input.header.stamp.sec, input.header.stamp.nanosec)?;
+        if self.joints.is_empty() {
+            validate::map_joints(
+                &input.name,
+                &input.name,
+                &input.acceleration,
+                &mut self.order,
+            )?;
+            self.adopt_joints(input.name.clone());
+        }
+        validate::map_joints(
+            &self.joints,
+            &input.name,
+            &input.acceleration,
+            &mut self.order,
+        )?;
+        if let Some(previous_ns) = self.last_stamp_ns
+            && stamp_ns <= previous_ns
+        {
+            return Err(Rejection::StampNotIncreasing {
+                stamp_ns,
+                previous_ns,
+            });
+        }
+        self.accelerations.clear();
+        self.accelerations
+            .extend(self.order.iter().map(|&i| input.acceleration[i]));
+
+        if let Some(held) = self.held.take() {
+            let previous_ns = self.last_stamp_ns.unwrap_or(held.stamp_ns);
+            let confirms = stamp_ns > held.stamp_ns && stamp_ns - held.stamp_ns <= self.max_gap_ns;
+            let continues_old = stamp_ns - previous_ns <= self.max_gap_ns;
+            if !confirms && continues_old {
+                let outlier = Rejection::StampOutlier {
+                    stamp_ns: held.stamp_ns,
+                    previous_ns,
+                };
+                self.count_rejection(&outlier);
+                self.deferred = Some(outlier);
+            } else {
+                self.accept_jump(held, out)?;
+                if stamp_ns <= held_stamp(self.last_stamp_ns) {
+                    return Err(Rejection::StampNotIncreasing {
+                        stamp_ns,
+                        previous_ns: held_stamp(self.last_stamp_ns),
+                    });
+                }
+            }
+        }
+        if let Some(previous_ns) = self.last_stamp_ns
+            && stamp_ns - previous_ns > self.max_gap_ns
+        {
+            self.held = Some(Held {
+                stamp_ns,
+                accelerations: self.accelerations.clone(),
+                frame_id: input.header.frame_id.clone(),
+            });
+            return Ok(());
+        }
+        if self.frame_id != input.header.frame_id {
+            self.frame_id.clone_from(&input.header.frame_id);
+        }
+        let accelerations = std::mem::take(&mut self.accelerations);
+        let result = self.accept(stamp_ns, &accelerations, out);
+        self.accelerations = accelerations;
+        result
+    }
+
+    /// A held jump turned out real: end the old fit, start a new one at the held sample.
+    fn accept_jump(&mut self, held: Held, out: &mut Vec<Output>) -> Result<(), Rejection> {
+        self.end_fit(out);
+        self.counters.gap_restarts += 1;
+        self.frame_id = held.frame_id;
+        self.accept(held.stamp_ns, &held.accelerations, out)
+    }
+
+    fn accept(
+        &mut self,
+        stamp_ns: i64,
+        accelerations: &[f64],
+        out: &mut Vec<Output>,
+    ) -> Result<(), Rejection> {
+        if self.smoothing != Smoothing::Off && self.lambdas.is_none() {
+            self.block.push((stamp_ns, accelerations.to_vec()));
+            self.counters.accepted += 1;
+            self.last_stamp_ns = Some(stamp_ns);
+            if self.block.len() >= fit::SMOOTHING_BLOCK_SAMPLES {
+                self.start_smoothing(out);
+            }
+            self.diagnostics_due(stamp_ns, out);
+            return Ok(());
+        }
+        self.push_knot(stamp_ns, accelerations, out)?;
+        self.counters.accepted += 1;
+        self.last_stamp_ns = Some(stamp_ns);
+        self.diagnostics_due(stamp_ns, out);
+        Ok(())
+    }
+
+    /// Chooses λ from the block and fits the block's samples.
+    fn start_smoothing(&mut self, out: &mut Vec<Output>) {
+        let block = std::mem::take(&mut self.block);
+        let Some(&(first_ns, _)) = block.first() else {
+            return;
+        };
+        let knots_s: Vec<f64> = block
+            .iter()
+            .map(|(t, _)| (t - first_ns) as f64 * 1e-9)
+            .collect();
+        let per_joint: Vec<Vec<f64>> = (0..self.joints.len())
+            .map(|j| block.iter().map(|(_, a)| a[j]).collect())
+            .collect();
+        let lambdas = lambda_from_initial_block(&knots_s, &per_joint, self.smoothing)
+            .unwrap_or_else(|_| vec![0.0; self.joints.len()]);
+        self.counters.smoothing_lambdas.clone_from(&lambdas);
+        self.lambdas = Some(lambdas);
+        for (stamp_ns, accelerations) in &block {
+            if let Err(rejection) = self.push_knot(*stamp_ns, accelerations, out) {
+                self.count_rejection(&rejection);
+            }
+        }
+    }
+
+    fn push_knot(
+        &mut self,
+        stamp_ns: i64,
+        accelerations: &[f64],
+        out: &mut Vec<Output>,
+    ) -> Result<(), Rejection> {
+        let fit_error = |message: String| Rejection::FitError { message };
+        if self.fit.is_none() {
+            let stream = fit::stream_config(
+                &self.config,
+                self.smoothing,
+                &self.start_position,
+                &self.start_velocity,
+            );
+            self.fit = Some(fit::new_fit(stream, self.lambdas.as_deref()).map_err(fit_error)?);
+        }
+        let Some(fit) = self.fit.as_mut() else {
+            return Ok(());
+        };
+        let outcome = fit
+            .push(stamp_ns, accelerations)
+            .map_err(|e| fit_error(e.to_string()))?;
+        if self.grid_period_ns > 0 && self.next_grid_ns.is_none() {
+            self.next_grid_ns = Some(ceil_to_grid(stamp_ns, self.grid_period_ns));
+        }
+        self.knot_stamps.push_back(stamp_ns);
+        self.counters.settle_lag_knots =
+            fit.knot_count() - fit.settled_knot_count().min(fit.knot_count());
+        self.counters.forced_settles = fit.forced_settle_count();
+        if let fit::Solver::Smoothed(s) = fit.solver() {
+            self.counters.fit_residual_rms = s.residual_rms();
+        }
+        if outcome.ready {
+            let lag = self.config.spline_lag_samples;
+            if self.grid_period_ns == 0 {
+                while self.knot_stamps.len() > lag {
+                    if let Some(stamp) = self.knot_stamps.pop_front() {
+                        self.emit_at(stamp, out);
+                    }
+                }
+            } else if self.knot_stamps.len() > lag {
+                let lagged_ns = self.knot_stamps[self.knot_stamps.len() - 1 - lag];
+                self.emit_grid_upto(lagged_ns, out);
+                while self.knot_stamps.len() > lag + 1 {
+                    self.knot_stamps.pop_front();
+                }
+            }
+        }
+        self.emit_segments(outcome.newly_settled, outcome.dropped, out);
+        Ok(())
+    }
+
+    fn emit_grid_upto(&mut self, upto_ns: i64, out: &mut Vec<Output>) {
+        let period = self.grid_period_ns;
+        while let Some(next) = self.next_grid_ns
+            && next <= upto_ns
+        {
+            self.emit_at(next, out);
+            self.next_grid_ns = next.checked_add(period);
+        }
+    }
+
+    /// Derivatives (+ energies, torques), JointState at `stamp_ns`.
+    fn emit_at(&mut self, stamp_ns: i64, out: &mut Vec<Output>) {
+        let Some(fit) = &self.fit else { return };
+        if fit.evaluate(stamp_ns, &mut self.derivatives).is_err() {
+            return;
+        }
+        let header = messages::header(stamp_ns, &self.frame_id);
+        out.push(Output::Derivatives(messages::derivatives(
+            header.clone(),
+            &self.joints,
+            &self.derivatives,
+        )));
+        let mut effort = Vec::new();
+        if let Some(robot) = &mut self.robot
+            && let Some(dynamics) = robot.evaluate(&self.derivatives)
+        {
+            let dynamics = dynamics.clone();
+            out.push(Output::Energies(robot.energies(header.clone(), &dynamics)));
+            let torques = robot.torques(header.clone(), &self.joints, &dynamics);
+            effort.clone_from(&torques.effort);
+            out.push(Output::Torques(torques));
+        }
+        out.push(Output::JointState(messages::joint_state(
+            header,
+            &self.joints,
+            &self.derivatives,
+            effort,
+        )));
+    }
+
+    /// The SegmentArray of the `settled` newest segments (of which `dropped`… may already have
+    /// left the ring into the stream's outbox).
+    fn emit_segments(&mut self, settled: usize, _dropped: usize, out: &mut Vec<Output>) {
+        let Some(fit) = &self.fit else { return };
+        if settled == 0 {
+            return;
+        }
+        let in_ring = fit.settled_segments().len();
+        let from_ring = settled.min(in_ring);
+        let from_outbox = settled - from_ring;
+        let outbox_len = fit.dropped_segments().len();
+        let mut segments = Vec::with_capacity(settled * self.joints.len());
+        let mut end_ns = 0;
+        let spans = fit
+            .dropped_segments()
+            .skip(outbox_len.saturating_sub(from_outbox))
+            .chain(fit.settled_segments().skip(in_ring - from_ring));
+        for span in spans {
+            for (j, name) in self.joints.iter().enumerate() {
+                segments.push(messages::segment(name, &span, j));
+            }
+            end_ns = span.start_ns + span.duration_ns;
+        }
+        if segments.is_empty() {
+            return;
+        }
+        out.push(Output::Segments(SegmentArray {
+            header: messages::header(end_ns, &self.frame_id),
+            segments,
+        }));
+    }
+
+    fn diagnostics_due(&mut self, stamp_ns: i64, out: &mut Vec<Output>) {
+        let next_second = (stamp_ns.div_euclid(NS_PER_S) + 1).saturating_mul(NS_PER_S);
+        match self.next_diagnostics_ns {
+            None => self.next_diagnostics_ns = Some(next_second),
+            Some(due) if stamp_ns >= due => {
+                let status = self.diagnostic_status();
+                self.rejected_at_last_report = self.counters.rejected_total();
+                out.push(Output::Diagnostics(DiagnosticArray {
+                    header: messages::header(stamp_ns, ""),
+                    status: vec![status],
+                }));
+                self.next_diagnostics_ns = Some(next_second);
+            }
+            Some(_) => {}
+        }
+    }
+
+    /// The counters as key/values, name "hodyn: pipeline"; WARN if samples were rejected since
+    /// the last diagnostics message.
+    pub fn diagnostic_status(&self) -> DiagnosticStatus {
+        let mode = match (&self.lambdas, self.smoothing) {
+            (_, Smoothing::Off) => "interpolation".to_owned(),
+            (None, _) => format!("smoothing {} (choosing λ)", self.config.spline_smoothing),
+            (Some(l), _) => format!("smoothing {} λ={l:?}", self.config.spline_smoothing),
+        };
+        let model = if self.robot.is_some() {
+            "dynamics"
+        } else {
+            "spline-only"
+        };
+        self.counters.status(
+            self.rejected_at_last_report,
+            &self.joints,
+            &format!("{mode}, {model}"),
+        )
+    }
+
+    /// Ends the current fit: emits its held-back outputs and segments, takes q, q' of its last
+    /// knot as the start of the next fit, and readies the stream for it.
+    fn end_fit(&mut self, out: &mut Vec<Output>) {
+        if self.smoothing != Smoothing::Off && self.lambdas.is_none() && !self.block.is_empty() {
+            self.start_smoothing(out);
+        }
+        let Some(fit) = self.fit.as_mut() else {
+            return;
+        };
+        let ready = fit.knot_count() >= fit.solver().min_knots();
+        let knots = fit.knot_count();
+        let newest_ns = self.last_stamp_ns;
+        let settled = fit.finish();
+        if ready {
+            if self.grid_period_ns == 0 {
+                while let Some(stamp) = self.knot_stamps.pop_front() {
+                    self.emit_at(stamp, out);
+                }
+            } else if let Some(newest) = newest_ns {
+                self.emit_grid_upto(newest, out);
+            }
+            self.emit_segments(settled, 0, out);
+            if let (Some(fit), Some(newest)) = (&self.fit, newest_ns)
+                && fit.evaluate(newest, &mut self.derivatives).is_ok()
+            {
+                for (j, d) in self.derivatives.iter().enumerate() {
+                    self.start_position[j] = d[0];
+                    self.start_velocity[j] = d[1];
+                }
+            }
+        } else {
+            self.counters.unfitted_samples += knots as u64;
+        }
+        self.knot_stamps.clear();
+        self.next_grid_ns = None;
+        if let Some(fit) = self.fit.as_mut() {
+            // Lengths match by construction and values are finite (they came from the fit).
+            let _ = fit.reset(&self.start_position, &self.start_velocity);
+        }
+    }
+
+    /// End of input (replay end, node shutdown): emits the outputs still held back by the lag
+    /// (a held stamp jump is accepted as a gap restart first). Samples after this start a new fit.
+    pub fn finish(&mut self, out: &mut Vec<Output>) {
+        out.append(&mut self.pending);
+        let before = out.len();
+        if let Some(held) = self.held.take()
+            && let Err(rejection) = self.accept_jump(held, out)
+        {
+            self.count_rejection(&rejection);
+        }
+        self.end_fit(out);
+        self.counters.outputs += (out.len() - before) as u64;
+    }
+}
+
+fn held_stamp(last: Option<i64>) -> i64 {
+    last.unwrap_or(i64::MIN)
+}
+
+/// The first multiple of `period_ns` at or after `stamp_ns`.
+fn ceil_to_grid(stamp_ns: i64, period_ns: i64) -> i64 {
+    let floor = stamp_ns.div_euclid(period_ns) * period_ns;
+    if floor == stamp_ns {
+        floor
+    } else {
+        floor + period_ns
+    }
+}

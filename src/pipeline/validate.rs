@@ -27,6 +27,12 @@ pub enum Rejection {
     StampOutlier { stamp_ns: i64, previous_ns: i64 },
     /// The stamp is negative or its nanoseconds field is out of range.
     InvalidStamp { sec: i64, nanosec: u64 },
+    /// The payload could not be decoded (truncated, wrong encapsulation, …): counted by the
+    /// adapters that decode (replay, the live node) through `Pipeline::reject_malformed`.
+    MalformedCdr { message: String },
+    /// The fit refused a sample that passed validation (an internal limit, e.g. a solver's
+    /// capacity); the sample is dropped like any rejected one.
+    FitError { message: String },
 }
 
 impl Rejection {
@@ -42,11 +48,13 @@ impl Rejection {
             Rejection::StampNotIncreasing { .. } => "stamp_not_increasing",
             Rejection::StampOutlier { .. } => "stamp_outlier",
             Rejection::InvalidStamp { .. } => "invalid_stamp",
+            Rejection::MalformedCdr { .. } => "malformed_cdr",
+            Rejection::FitError { .. } => "fit_error",
         }
     }
 
     /// Every reason, for counters that report zeros too.
-    pub const REASONS: [&'static str; 9] = [
+    pub const REASONS: [&'static str; 11] = [
         "length_mismatch",
         "empty",
         "duplicate_joint",
@@ -56,7 +64,18 @@ impl Rejection {
         "stamp_not_increasing",
         "stamp_outlier",
         "invalid_stamp",
+        "malformed_cdr",
+        "fit_error",
     ];
+
+    /// Position of this rejection's reason in [`REASONS`](Self::REASONS).
+    pub fn reason_index(&self) -> usize {
+        let reason = self.reason();
+        Self::REASONS
+            .iter()
+            .position(|r| *r == reason)
+            .unwrap_or(Self::REASONS.len() - 1)
+    }
 }
 
 impl fmt::Display for Rejection {
@@ -94,6 +113,8 @@ impl fmt::Display for Rejection {
             Rejection::InvalidStamp { sec, nanosec } => {
                 write!(f, "invalid stamp sec={sec} nanosec={nanosec}")
             }
+            Rejection::MalformedCdr { message } => write!(f, "undecodable message: {message}"),
+            Rejection::FitError { message } => write!(f, "the fit refused the sample: {message}"),
         }
     }
 }

@@ -14,6 +14,7 @@ pub mod boundary;
 pub mod cubic;
 pub mod error;
 pub mod segment;
+pub mod smoothed_stream;
 pub mod smoothing;
 pub mod stream;
 
@@ -22,4 +23,5 @@ pub use boundary::EndCondition;
 pub use cubic::{AccelerationSpline, CubicConfig, InterpolatingSpline};
 pub use error::{SplineError, StreamError};
 pub use segment::{Basis, Derivatives, Segment};
+pub use smoothed_stream::SmoothedStream;
 pub use stream::{QuinticStream, StreamConfig};

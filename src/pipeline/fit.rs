@@ -1,0 +1,126 @@
+//! The fit the pipeline drives: a [`QuinticStream`] over either the exact interpolating cubic
+//! or the streaming smoother, chosen by `spline.smoothing`.
+
+use crate::config::{EndKind, HodynConfig};
+use crate::spline::cubic::{AccelerationSpline, InterpolatingSpline};
+use crate::spline::error::SplineError;
+use crate::spline::smoothing::Smoothing;
+use crate::spline::{EndCondition, QuinticStream, SmoothedStream, StreamConfig};
+
+/// Cap on unsettled knots with smoothing: the decay bound settles within ~40 knots at the
+/// benchmark's automatic λ; stronger smoothing decays more slowly.
+pub const SMOOTHING_MAX_UNSETTLED: usize = 128;
+
+/// Samples held at the start of a smoothed run to choose λ (`lambda_from_initial_block`):
+/// the noise estimate needs ≥ 10; 32 is about one second at 30 Hz.
+pub const SMOOTHING_BLOCK_SAMPLES: usize = 32;
+
+/// The q'' solver of the pipeline's stream.
+// One solver per pipeline, on the hot path: no boxing for the size difference.
+#[allow(clippy::large_enum_variant)]
+#[derive(Debug, Clone)]
+pub enum Solver {
+    Exact(InterpolatingSpline),
+    Smoothed(SmoothedStream),
+}
+
+macro_rules! delegate {
+    ($self:ident, $s:ident => $body:expr) => {
+        match $self {
+            Solver::Exact($s) => $body,
+            Solver::Smoothed($s) => $body,
+        }
+    };
+}
+
+impl AccelerationSpline for Solver {
+    fn joint_count(&self) -> usize {
+        delegate!(self, s => s.joint_count())
+    }
+    fn push(&mut self, spacing_s: f64, samples: &[f64]) -> Result<(), SplineError> {
+        delegate!(self, s => s.push(spacing_s, samples))
+    }
+    fn solve(&mut self) -> Result<(), SplineError> {
+        delegate!(self, s => s.solve())
+    }
+    fn min_knots(&self) -> usize {
+        delegate!(self, s => s.min_knots())
+    }
+    fn knot_count(&self) -> usize {
+        delegate!(self, s => s.knot_count())
+    }
+    fn settled_count(&self) -> usize {
+        delegate!(self, s => s.settled_count())
+    }
+    fn forced_settle_count(&self) -> u64 {
+        delegate!(self, s => s.forced_settle_count())
+    }
+    fn value(&self, knot: usize, joint: usize) -> f64 {
+        delegate!(self, s => s.value(knot, joint))
+    }
+    fn snap(&self, knot: usize, joint: usize) -> f64 {
+        delegate!(self, s => s.snap(knot, joint))
+    }
+    fn spacing(&self, knot: usize) -> f64 {
+        delegate!(self, s => s.spacing(knot))
+    }
+    fn release_before(&mut self, knot: usize) {
+        delegate!(self, s => s.release_before(knot))
+    }
+    fn settle_all(&mut self) {
+        delegate!(self, s => s.settle_all())
+    }
+    fn reset(&mut self) {
+        delegate!(self, s => s.reset())
+    }
+}
+
+pub type Fit = QuinticStream<Solver>;
+
+fn end_condition(kind: EndKind, value: f64) -> EndCondition {
+    match kind {
+        EndKind::Jerk => EndCondition::Jerk(value),
+        EndKind::Snap => EndCondition::Snap(value),
+        EndKind::NotAKnot => EndCondition::NotAKnot,
+    }
+}
+
+/// The stream settings of `config` for `joints` joints starting at (q, q').
+pub fn stream_config(
+    config: &HodynConfig,
+    smoothing: Smoothing,
+    position: &[f64],
+    velocity: &[f64],
+) -> StreamConfig {
+    let mut stream = StreamConfig::new(position.len());
+    stream.start = end_condition(config.spline_start, config.spline_start_value);
+    stream.leading_edge = end_condition(config.spline_leading_edge, 0.0);
+    stream.settle_tolerance = config.spline_settle_tolerance;
+    stream.window = config.spline_window;
+    stream.lag_samples = config.spline_lag_samples;
+    stream.initial_position = position.to_vec();
+    stream.initial_velocity = velocity.to_vec();
+    if smoothing != Smoothing::Off {
+        stream.max_unsettled = SMOOTHING_MAX_UNSETTLED;
+    }
+    stream
+}
+
+/// A new fit: exact when `lambdas` is `None`, smoothed with those λ otherwise.
+pub fn new_fit(stream: StreamConfig, lambdas: Option<&[f64]>) -> Result<Fit, String> {
+    let solver = match lambdas {
+        None => Solver::Exact(
+            InterpolatingSpline::new(
+                stream.initial_position.len(),
+                InterpolatingSpline::capacity_for(stream.max_unsettled),
+                stream.cubic(),
+            )
+            .map_err(|e| e.to_string())?,
+        ),
+        Some(lambdas) => Solver::Smoothed(
+            SmoothedStream::new(lambdas, stream.settle_tolerance, stream.max_unsettled)
+                .map_err(|e| e.to_string())?,
+        ),
+    };
+    QuinticStream::with_solver(solver, stream).map_err(|e| e.to_string())
+}
