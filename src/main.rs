@@ -20,6 +20,10 @@ enum Command {
     Dynamics(cli::dynamics::DynamicsArgs),
     /// Salvage a truncated recording: every complete message into a complete MCAP file.
     Recover(cli::recover::RecoverArgs),
+    /// Run the pipeline over a recording: inputs and outputs into a new MCAP, optionally compared.
+    Replay(cli::replay::ReplayArgs),
+    /// Write a synthetic JointAccelerations recording (fanuc-rotation, fanuc-sudden-stop, two-tr, noisy).
+    Synth(cli::synth::SynthArgs),
 }
 
 fn main() -> ExitCode {
@@ -32,6 +36,8 @@ fn main() -> ExitCode {
         Command::Fit(args) => cli::fit::run(&args),
         Command::Dynamics(args) => cli::dynamics::run(args),
         Command::Recover(args) => cli::recover::run(&args),
+        Command::Replay(args) => cli::replay::run(&args),
+        Command::Synth(args) => cli::synth::run(&args),
     };
     match result {
         Ok(code) => code,

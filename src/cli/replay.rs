@@ -1,0 +1,507 @@
+//! `hodyn replay IN.mcap --out OUT.mcap [--config PARAMS.yaml] [--input-topic T]
+//! [--expect REF.mcap [--tol X]]`: the live pipeline, offline, bit for bit.
+//!
+//! - Input: every `hodyn_msgs/msg/JointAccelerations` message (or those on `--input-topic`) of any
+//!   ros2-profile MCAP, in log-time order, whoever wrote it. Undecodable payloads are counted as
+//!   rejected (`malformed_cdr`), never fatal; a truncated file is read up to the cut (warned).
+//! - OUT: the input messages as they were (same bytes, schema and channel metadata) and every
+//!   output on `/<topic>` (namespace `/`), log time = publish time = log time of the input that
+//!   caused it (for the outputs that `finish` emits: the last input's). Same input, same config →
+//!   byte-identical OUT.
+//! - `--config`: a ROS params file (`hodyn: ros__parameters:` or `/**:`). A relative
+//!   `robot_description_file` is resolved against the current directory (the repo's configs are
+//!   written for the repo root). Without a model: spline-only, said once on stderr.
+//! - `--expect REF`: compares every message on the pipeline's output topics except
+//!   `/diagnostics` (the live node's carry wall-clock figures) in order per topic; `--tol 0`
+//!   (default) means identical values (floats bit for bit), `--tol X` allows
+//!   |a − b| ≤ X·max(1, |b|) on floats (other fields exact). Differences → exit 1 with a summary.
+//! - `--dump-json FILE`: every message written to OUT as one JSON line
+//!   `{"topic", "log_time", "type", "message"}` (for the interop tests).
+
+use std::collections::BTreeMap;
+use std::io::{IsTerminal, Write as _};
+use std::path::{Path, PathBuf};
+use std::process::ExitCode;
+use std::time::Instant;
+
+use anyhow::{Context as _, bail};
+use hodyn::bag::{BagMessage, BagReader, BagWriter};
+use hodyn::config::{HodynConfig, params_file};
+use hodyn::dynamics::{Model, ModelConfig};
+use hodyn::msgs::RosMessage;
+use hodyn::msgs::diagnostic_msgs::msg::DiagnosticArray;
+use hodyn::msgs::hodyn_msgs::msg::{
+    AccelerationEnergies, HigherOrderTorques, JointAccelerations, JointHigherDerivatives,
+    SegmentArray,
+};
+use hodyn::msgs::sensor_msgs::msg::JointState;
+use hodyn::pipeline::{Output, Pipeline};
+
+/// Arguments of `hodyn replay`.
+#[derive(clap::Args, Debug)]
+pub struct ReplayArgs {
+    /// The recording to replay (any ros2-profile MCAP).
+    pub input: PathBuf,
+    /// The MCAP file to write: inputs and outputs.
+    #[arg(long)]
+    pub out: PathBuf,
+    /// ROS parameter file (`hodyn: ros__parameters:` or `/**:`).
+    #[arg(long)]
+    pub config: Option<PathBuf>,
+    /// Only this topic's JointAccelerations (default: every JointAccelerations topic).
+    #[arg(long)]
+    pub input_topic: Option<String>,
+    /// Reference recording: compare every output message with it; exit 1 on differences.
+    #[arg(long)]
+    pub expect: Option<PathBuf>,
+    /// Float tolerance of --expect: |a − b| ≤ tol·max(1, |b|); 0 = identical.
+    #[arg(long, default_value_t = 0.0, requires = "expect")]
+    pub tol: f64,
+    /// Write every message of OUT as JSON lines to this file (debugging, interop tests).
+    #[arg(long)]
+    pub dump_json: Option<PathBuf>,
+}
+
+pub const JOINT_ACCELERATIONS: &str = JointAccelerations::TYPE_NAME;
+
+/// The topics `--expect` compares.
+pub const COMPARED_TOPICS: [&str; 5] = [
+    "/joint_higher_derivatives",
+    "/acceleration_energies",
+    "/higher_order_torques",
+    "/estimated_joint_states",
+    "/segments",
+];
+
+/// The OUT topic of an output (namespace `/`).
+pub fn output_topic(output: &Output) -> String {
+    let topic = output.topic();
+    if topic.starts_with('/') {
+        topic.to_owned()
+    } else {
+        format!("/{topic}")
+    }
+}
+
+/// Reads the parameters of node `/hodyn` from a params file (or the defaults).
+pub fn load_config(path: Option<&Path>) -> anyhow::Result<HodynConfig> {
+    let Some(path) = path else {
+        return Ok(HodynConfig::default());
+    };
+    let flat = params_file::read(path, "/hodyn")?;
+    HodynConfig::from_parameters(flat.iter().map(|(k, v)| (k.as_str(), v)))
+        .with_context(|| format!("{}", path.display()))
+}
+
+/// The robot model the config names (file relative to the current directory, or the URDF text),
+/// `None` for spline-only.
+pub fn load_model(config: &HodynConfig) -> anyhow::Result<Option<Model>> {
+    let (urdf, source) = if !config.robot_description_file.is_empty() {
+        let path = &config.robot_description_file;
+        let text = std::fs::read_to_string(path)
+            .with_context(|| format!("robot_description_file {path}"))?;
+        (text, path.clone())
+    } else if !config.robot_description.is_empty() {
+        (
+            config.robot_description.clone(),
+            "robot_description".to_owned(),
+        )
+    } else {
+        return Ok(None);
+    };
+    let model_config = ModelConfig {
+        joints: (!config.joints.is_empty()).then(|| config.joints.clone()),
+        gravity: config.gravity,
+        ..ModelConfig::default()
+    };
+    let model = Model::from_urdf_str(&urdf, &model_config).with_context(|| source.clone())?;
+    Ok(Some(model))
+}
+
+fn write_output<W: std::io::Write + std::io::Seek>(
+    writer: &mut BagWriter<W>,
+    output: &Output,
+    log_time_ns: u64,
+) -> anyhow::Result<()> {
+    let topic = output_topic(output);
+    match output {
+        Output::Derivatives(m) => writer.write(&topic, m, log_time_ns),
+        Output::Energies(m) => writer.write(&topic, m, log_time_ns),
+        Output::Torques(m) => writer.write(&topic, m, log_time_ns),
+        Output::JointState(m) => writer.write(&topic, m, log_time_ns),
+        Output::Segments(m) => writer.write(&topic, m, log_time_ns),
+        Output::Diagnostics(m) => writer.write(&topic, m, log_time_ns),
+    }?;
+    Ok(())
+}
+
+/// Decodes a message of a type hodyn knows into JSON (for comparisons and dumps).
+pub fn decode_json(message: &BagMessage) -> Option<anyhow::Result<serde_json::Value>> {
+    fn json<T: RosMessage>(m: &BagMessage) -> anyhow::Result<serde_json::Value> {
+        Ok(serde_json::to_value(m.decode::<T>()?)?)
+    }
+    Some(match message.schema_name() {
+        JointAccelerations::TYPE_NAME => json::<JointAccelerations>(message),
+        JointHigherDerivatives::TYPE_NAME => json::<JointHigherDerivatives>(message),
+        AccelerationEnergies::TYPE_NAME => json::<AccelerationEnergies>(message),
+        HigherOrderTorques::TYPE_NAME => json::<HigherOrderTorques>(message),
+        JointState::TYPE_NAME => json::<JointState>(message),
+        SegmentArray::TYPE_NAME => json::<SegmentArray>(message),
+        DiagnosticArray::TYPE_NAME => json::<DiagnosticArray>(message),
+        _ => return None,
+    })
+}
+
+/// Runs `replay`: exit 0, 1 (differences from --expect) or 2 (error).
+pub fn run(args: &ReplayArgs) -> anyhow::Result<ExitCode> {
+    let started = Instant::now();
+    if !(args.tol >= 0.0 && args.tol.is_finite()) {
+        bail!("--tol must be a finite number ≥ 0, got {}", args.tol);
+    }
+    if same_file(&args.input, &args.out) {
+        bail!(
+            "refusing to overwrite the input {}: give --out a different path",
+            args.input.display()
+        );
+    }
+    let config = load_config(args.config.as_deref())?;
+    let model = load_model(&config)?;
+    let spline_only = model.is_none();
+    let mut pipeline = Pipeline::new(&config, model).context("pipeline configuration")?;
+    // (BagError names the file already: no context chain, so the line stays short.)
+    let reader = BagReader::open(&args.input).map_err(|e| anyhow::anyhow!("{e}"))?;
+    if spline_only {
+        eprintln!(
+            "hodyn replay: no robot model (no robot_description_file or robot_description in the config): spline-only, no energies or torques"
+        );
+    }
+    if let Some(truncation) = reader.truncation() {
+        eprintln!(
+            "hodyn replay: warning: {} is truncated ({truncation:?}); replaying the complete part",
+            args.input.display()
+        );
+    }
+    let mut writer = BagWriter::create(&args.out).map_err(|e| anyhow::anyhow!("{e}"))?;
+    let progress = progress_bar(reader.message_count());
+    let mut outputs = Vec::new();
+    let mut samples_in = 0u64;
+    let mut per_topic: BTreeMap<String, u64> = BTreeMap::new();
+    let mut last_log_time = 0u64;
+    let mut read_error = None;
+    for message in reader.messages() {
+        let message = match message {
+            Ok(m) => m,
+            Err(err) => {
+                read_error = Some(err);
+                break;
+            }
+        };
+        if let Some(bar) = &progress {
+            bar.inc(1);
+        }
+        let is_input = message.schema_name() == JOINT_ACCELERATIONS
+            && args
+                .input_topic
+                .as_deref()
+                .is_none_or(|t| t == message.topic());
+        if !is_input {
+            continue;
+        }
+        samples_in += 1;
+        let channel = &message.channel;
+        let schema_text = channel
+            .schema
+            .as_ref()
+            .map(|s| String::from_utf8_lossy(&s.data).into_owned())
+            .unwrap_or_default();
+        writer.add_topic_raw(
+            &channel.topic,
+            JOINT_ACCELERATIONS,
+            &schema_text,
+            &channel.metadata,
+        )?;
+        writer.write_cdr(&channel.topic, &message.data, message.log_time_ns)?;
+        last_log_time = message.log_time_ns;
+        outputs.clear();
+        match message.decode::<JointAccelerations>() {
+            Ok(sample) => {
+                let _ = pipeline.process(&sample, &mut outputs);
+            }
+            Err(err) => {
+                pipeline.reject_malformed(err.to_string());
+            }
+        }
+        for output in &outputs {
+            write_output(&mut writer, output, message.log_time_ns)?;
+            *per_topic.entry(output_topic(output)).or_default() += 1;
+        }
+    }
+    outputs.clear();
+    pipeline.finish(&mut outputs);
+    for output in &outputs {
+        write_output(&mut writer, output, last_log_time)?;
+        *per_topic.entry(output_topic(output)).or_default() += 1;
+    }
+    writer.finish()?;
+    if let Some(bar) = progress {
+        bar.finish_and_clear();
+    }
+    if let Some(err) = read_error {
+        eprintln!("hodyn replay: warning: input ends early: {err}");
+    }
+    if samples_in == 0 {
+        eprintln!(
+            "hodyn replay: warning: no {JOINT_ACCELERATIONS} messages{} in {}",
+            args.input_topic
+                .as_deref()
+                .map(|t| format!(" on {t}"))
+                .unwrap_or_default(),
+            args.input.display()
+        );
+    }
+    eprintln!(
+        "{}",
+        summary(&pipeline, samples_in, &per_topic, started, &args.out)
+    );
+    if let Some(path) = &args.dump_json {
+        dump_json(&args.out, path)?;
+    }
+    match &args.expect {
+        None => Ok(ExitCode::SUCCESS),
+        Some(reference) => {
+            let report = compare(&args.out, reference, args.tol)?;
+            if report.is_empty() {
+                eprintln!(
+                    "hodyn replay: matches {} (tol {})",
+                    reference.display(),
+                    args.tol
+                );
+                Ok(ExitCode::SUCCESS)
+            } else {
+                eprintln!(
+                    "hodyn replay: differs from {} (tol {}):\n{report}",
+                    reference.display(),
+                    args.tol
+                );
+                Ok(ExitCode::from(1))
+            }
+        }
+    }
+}
+
+fn same_file(a: &Path, b: &Path) -> bool {
+    match (a.canonicalize(), b.canonicalize()) {
+        (Ok(a), Ok(b)) => a == b,
+        _ => false,
+    }
+}
+
+fn progress_bar(total: Option<u64>) -> Option<indicatif::ProgressBar> {
+    let total = total?;
+    if !std::io::stderr().is_terminal() || total < 10_000 {
+        return None;
+    }
+    let bar = indicatif::ProgressBar::new(total);
+    if let Ok(style) = indicatif::ProgressStyle::with_template(
+        "replay {bar:40} {pos}/{len} messages ({per_sec}, eta {eta})",
+    ) {
+        bar.set_style(style);
+    }
+    Some(bar)
+}
+
+fn summary(
+    pipeline: &Pipeline,
+    samples_in: u64,
+    per_topic: &BTreeMap<String, u64>,
+    started: Instant,
+    out: &Path,
+) -> String {
+    let c = pipeline.counters();
+    let rejected: Vec<String> = c
+        .rejections()
+        .filter(|(_, n)| *n > 0)
+        .map(|(reason, n)| format!("{reason} {n}"))
+        .collect();
+    let rejected = if rejected.is_empty() {
+        "0 rejected".to_owned()
+    } else {
+        format!("{} rejected ({})", c.rejected_total(), rejected.join(", "))
+    };
+    let topics: Vec<String> = per_topic.iter().map(|(t, n)| format!("{t} {n}")).collect();
+    format!(
+        "hodyn replay: {samples_in} samples in, {} accepted, {rejected}, {} gap restarts; outputs: {}; {:.3} s → {}",
+        c.accepted,
+        c.gap_restarts,
+        if topics.is_empty() {
+            "none".to_owned()
+        } else {
+            topics.join(", ")
+        },
+        started.elapsed().as_secs_f64(),
+        out.display()
+    )
+}
+
+fn dump_json(bag: &Path, path: &Path) -> anyhow::Result<()> {
+    let reader = BagReader::open(bag)?;
+    let file = std::fs::File::create(path).with_context(|| format!("{}", path.display()))?;
+    let mut file = std::io::BufWriter::new(file);
+    for message in reader.messages() {
+        let message = message?;
+        let decoded = match decode_json(&message) {
+            Some(Ok(value)) => value,
+            Some(Err(err)) => serde_json::json!({ "undecodable": err.to_string() }),
+            None => serde_json::Value::Null,
+        };
+        let line = serde_json::json!({
+            "topic": message.topic(),
+            "log_time": message.log_time_ns,
+            "type": message.schema_name(),
+            "message": decoded,
+        });
+        writeln!(file, "{line}").with_context(|| format!("{}", path.display()))?;
+    }
+    file.flush()
+        .with_context(|| format!("{}", path.display()))?;
+    Ok(())
+}
+
+/// Messages of the compared topics of a recording, per topic, in log-time order.
+fn compared_messages(path: &Path) -> anyhow::Result<BTreeMap<String, Vec<BagMessage>>> {
+    let reader = BagReader::open(path)?;
+    let mut topics: BTreeMap<String, Vec<BagMessage>> = BTreeMap::new();
+    for topic in COMPARED_TOPICS {
+        topics.insert(topic.to_owned(), Vec::new());
+    }
+    for message in reader.messages() {
+        let message = message.with_context(|| format!("reading {}", path.display()))?;
+        if let Some(list) = topics.get_mut(message.topic()) {
+            list.push(message);
+        }
+    }
+    Ok(topics)
+}
+
+/// Most differences listed in the report.
+const MAX_LISTED: usize = 10;
+
+/// An empty string when OUT matches REF, else a readable summary of the first differences.
+fn compare(out: &Path, reference: &Path, tol: f64) -> anyhow::Result<String> {
+    let ours = compared_messages(out)?;
+    let theirs = compared_messages(reference)?;
+    let mut lines = Vec::new();
+    let mut listed = 0;
+    for (topic, mine) in &ours {
+        let empty = Vec::new();
+        let refs = theirs.get(topic).unwrap_or(&empty);
+        let mut differing = 0usize;
+        for (index, (a, b)) in mine.iter().zip(refs).enumerate() {
+            if a.data == b.data {
+                continue;
+            }
+            let mut fields = Vec::new();
+            match (decode_json(a), decode_json(b)) {
+                (Some(Ok(va)), Some(Ok(vb))) => diff_json("", &va, &vb, tol, &mut fields),
+                _ => fields.push((
+                    "(payload)".to_owned(),
+                    "bytes differ".to_owned(),
+                    String::new(),
+                )),
+            }
+            if fields.is_empty() {
+                continue; // same values, different encoding (e.g. padding): equal
+            }
+            differing += 1;
+            if listed < MAX_LISTED {
+                listed += 1;
+                let (field, ours, theirs) = &fields[0];
+                lines.push(format!(
+                    "  {topic}[{index}] (log time {}): {field}: {ours} vs expected {theirs}{}",
+                    format_ns(a.log_time_ns),
+                    if fields.len() > 1 {
+                        format!(" (+{} more fields)", fields.len() - 1)
+                    } else {
+                        String::new()
+                    }
+                ));
+            }
+        }
+        if mine.len() != refs.len() {
+            lines.push(format!(
+                "  {topic}: {} messages, expected {}",
+                mine.len(),
+                refs.len()
+            ));
+        }
+        if differing > 0 {
+            lines.push(format!(
+                "  {topic}: {differing} of {} messages differ",
+                mine.len().min(refs.len())
+            ));
+        }
+    }
+    Ok(lines.join("\n"))
+}
+
+fn format_ns(ns: u64) -> String {
+    format!("{}.{:09} s", ns / 1_000_000_000, ns % 1_000_000_000)
+}
+
+/// Appends (path, ours, expected) of every differing leaf.
+fn diff_json(
+    path: &str,
+    a: &serde_json::Value,
+    b: &serde_json::Value,
+    tol: f64,
+    out: &mut Vec<(String, String, String)>,
+) {
+    use serde_json::Value;
+    match (a, b) {
+        (Value::Object(ma), Value::Object(mb)) => {
+            for (key, va) in ma {
+                let sub = if path.is_empty() {
+                    key.clone()
+                } else {
+                    format!("{path}.{key}")
+                };
+                match mb.get(key) {
+                    Some(vb) => diff_json(&sub, va, vb, tol, out),
+                    None => out.push((sub, va.to_string(), "(absent)".into())),
+                }
+            }
+        }
+        (Value::Array(xa), Value::Array(xb)) => {
+            if xa.len() != xb.len() {
+                out.push((
+                    format!("{path}.len"),
+                    xa.len().to_string(),
+                    xb.len().to_string(),
+                ));
+                return;
+            }
+            for (i, (va, vb)) in xa.iter().zip(xb).enumerate() {
+                diff_json(&format!("{path}[{i}]"), va, vb, tol, out);
+            }
+        }
+        (Value::Number(na), Value::Number(nb)) if na.is_f64() || nb.is_f64() => {
+            let (x, y) = (
+                na.as_f64().unwrap_or(f64::NAN),
+                nb.as_f64().unwrap_or(f64::NAN),
+            );
+            let equal = if tol == 0.0 {
+                x.to_bits() == y.to_bits()
+            } else {
+                (x - y).abs() <= tol * y.abs().max(1.0)
+            };
+            if !equal {
+                out.push((path.to_owned(), format!("{x:e}"), format!("{y:e}")));
+            }
+        }
+        _ => {
+            if a != b {
+                out.push((path.to_owned(), a.to_string(), b.to_string()));
+            }
+        }
+    }
+}
