@@ -4,3 +4,5 @@
 pub mod dynamics;
 pub mod fit;
 pub mod recover;
+pub mod replay;
+pub mod synth;
