@@ -55,11 +55,11 @@ impl AccelerationSpline for Solver {
     fn forced_settle_count(&self) -> u64 {
         delegate!(self, s => s.forced_settle_count())
     }
-    fn value(&self, knot: usize, joint: usize) -> f64 {
-        delegate!(self, s => s.value(knot, joint))
+    fn values_at(&self, knot: usize) -> &[f64] {
+        delegate!(self, s => s.values_at(knot))
     }
-    fn snap(&self, knot: usize, joint: usize) -> f64 {
-        delegate!(self, s => s.snap(knot, joint))
+    fn snaps_at(&self, knot: usize) -> &[f64] {
+        delegate!(self, s => s.snaps_at(knot))
     }
     fn spacing(&self, knot: usize) -> f64 {
         delegate!(self, s => s.spacing(knot))

@@ -531,8 +531,15 @@ impl Pipeline {
     /// Derivatives (+ energies, torques), JointState at `stamp_ns`.
     fn emit_at(&mut self, stamp_ns: i64, out: &mut Vec<Output>) {
         let Some(fit) = &self.fit else { return };
-        if fit.evaluate(stamp_ns, &mut self.derivatives).is_err() {
-            return;
+        // The stream's own lag output where it applies (its closed-form knot values), so the
+        // per-sample outputs equal `QuinticStream::lagged` bit for bit; elsewhere evaluate.
+        match fit.lagged() {
+            Some((lag_ns, lagged)) if lag_ns == stamp_ns => self.derivatives.copy_from_slice(lagged),
+            _ => {
+                if fit.evaluate(stamp_ns, &mut self.derivatives).is_err() {
+                    return;
+                }
+            }
         }
         let header = messages::header(stamp_ns, &self.frame_id);
         out.push(Output::Derivatives(messages::derivatives(

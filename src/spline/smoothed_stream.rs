@@ -32,6 +32,8 @@ pub struct SmoothedStream {
     spacing_s: Vec<f64>,
     /// Same ring, per knot and joint (slot·joints + joint): the raw sample.
     sample: Vec<f64>,
+    /// Returned for knots that are not held (never asked for by the stream).
+    nan_row: Vec<f64>,
     /// Knots below this have been added to the residual.
     residual_upto: usize,
     residual_sum_sq: f64,
@@ -65,6 +67,7 @@ impl SmoothedStream {
             joints,
             spacing_s: vec![0.0; ring],
             sample: vec![0.0; ring * joints],
+            nan_row: vec![f64::NAN; joints],
             residual_upto: 0,
             residual_sum_sq: 0.0,
             residual_count: 0,
@@ -166,17 +169,13 @@ impl AccelerationSpline for SmoothedStream {
         self.forced_before + self.inner.forced_settles().0
     }
 
-    /// NaN for a knot no longer (or not yet) held: the stream never asks for one.
-    fn value(&self, knot: usize, joint: usize) -> f64 {
-        self.inner
-            .knot(knot as u64, joint)
-            .map_or(f64::NAN, |(value, _)| value)
+    /// A row of NaN for a knot no longer (or not yet) held: the stream never asks for one.
+    fn values_at(&self, knot: usize) -> &[f64] {
+        self.inner.values_row(knot as u64).unwrap_or(&self.nan_row)
     }
 
-    fn snap(&self, knot: usize, joint: usize) -> f64 {
-        self.inner
-            .knot(knot as u64, joint)
-            .map_or(f64::NAN, |(_, snap)| snap)
+    fn snaps_at(&self, knot: usize) -> &[f64] {
+        self.inner.snaps_row(knot as u64).unwrap_or(&self.nan_row)
     }
 
     fn spacing(&self, knot: usize) -> f64 {

@@ -398,6 +398,23 @@ impl StreamingSmoother {
         Ok((self.value[i], self.gamma[i]))
     }
 
+    /// Smoothed values of every joint at `knot` (one contiguous row), or `None` if not held.
+    pub fn values_row(&self, knot: u64) -> Option<&[f64]> {
+        self.row(knot).map(|r| &self.value[r])
+    }
+
+    /// Snaps (second derivatives) of every joint at `knot`, or `None` if not held.
+    pub fn snaps_row(&self, knot: u64) -> Option<&[f64]> {
+        self.row(knot).map(|r| &self.gamma[r])
+    }
+
+    fn row(&self, knot: u64) -> Option<std::ops::Range<usize>> {
+        (self.first_visible..self.count).contains(&knot).then(|| {
+            let start = self.at(knot, 0);
+            start..start + self.n_joints
+        })
+    }
+
     /// Time of knot k in seconds since the first sample.
     pub fn knot_time_s(&self, knot: u64) -> Result<f64, SmoothingError> {
         if !(self.first_visible..self.count).contains(&knot) {
