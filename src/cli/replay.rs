@@ -188,6 +188,7 @@ pub fn run(args: &ReplayArgs) -> anyhow::Result<ExitCode> {
     let mut per_topic: BTreeMap<String, u64> = BTreeMap::new();
     let mut last_log_time = 0u64;
     let mut read_error = None;
+    let mut input_channels = Vec::new();
     for message in reader.messages() {
         let message = match message {
             Ok(m) => m,
@@ -209,17 +210,20 @@ pub fn run(args: &ReplayArgs) -> anyhow::Result<ExitCode> {
         }
         samples_in += 1;
         let channel = &message.channel;
-        let schema_text = channel
-            .schema
-            .as_ref()
-            .map(|s| String::from_utf8_lossy(&s.data).into_owned())
-            .unwrap_or_default();
-        writer.add_topic_raw(
-            &channel.topic,
-            JOINT_ACCELERATIONS,
-            &schema_text,
-            &channel.metadata,
-        )?;
+        if !input_channels.contains(&channel.id) {
+            let schema_text = channel
+                .schema
+                .as_ref()
+                .map(|s| String::from_utf8_lossy(&s.data).into_owned())
+                .unwrap_or_default();
+            writer.add_topic_raw(
+                &channel.topic,
+                JOINT_ACCELERATIONS,
+                &schema_text,
+                &channel.metadata,
+            )?;
+            input_channels.push(channel.id);
+        }
         writer.write_cdr(&channel.topic, &message.data, message.log_time_ns)?;
         last_log_time = message.log_time_ns;
         outputs.clear();

@@ -514,7 +514,7 @@ impl Pipeline {
                 }
             }
         }
-        self.emit_segments(outcome.newly_settled, outcome.dropped, out);
+        self.emit_segments(outcome.newly_settled, out);
         Ok(())
     }
 
@@ -531,8 +531,16 @@ impl Pipeline {
     /// Derivatives (+ energies, torques), JointState at `stamp_ns`.
     fn emit_at(&mut self, stamp_ns: i64, out: &mut Vec<Output>) {
         let Some(fit) = &self.fit else { return };
-        if fit.evaluate(stamp_ns, &mut self.derivatives).is_err() {
-            return;
+        // The stream evaluated its lagged knot in this push already: reuse it.
+        match fit.lagged() {
+            Some((lagged_ns, lagged)) if lagged_ns == stamp_ns => {
+                self.derivatives.copy_from_slice(lagged);
+            }
+            _ => {
+                if fit.evaluate(stamp_ns, &mut self.derivatives).is_err() {
+                    return;
+                }
+            }
         }
         let header = messages::header(stamp_ns, &self.frame_id);
         out.push(Output::Derivatives(messages::derivatives(
@@ -558,28 +566,26 @@ impl Pipeline {
         )));
     }
 
-    /// The SegmentArray of the `settled` newest segments (of which `dropped`… may already have
-    /// left the ring into the stream's outbox).
-    fn emit_segments(&mut self, settled: usize, _dropped: usize, out: &mut Vec<Output>) {
+    /// The SegmentArray of the `settled` newest segments.
+    fn emit_segments(&mut self, settled: usize, out: &mut Vec<Output>) {
         let Some(fit) = &self.fit else { return };
         if settled == 0 {
             return;
         }
+        // The newest `settled` spans: the ring's tail, and (if the ring overflowed in this
+        // push) the outbox's tail before it. Walk from the end: the ring holds up to `window`.
         let in_ring = fit.settled_segments().len();
         let from_ring = settled.min(in_ring);
-        let from_outbox = settled - from_ring;
-        let outbox_len = fit.dropped_segments().len();
-        let mut segments = Vec::with_capacity(settled * self.joints.len());
+        let from_outbox = (settled - from_ring).min(fit.dropped_segments().len());
+        let mut spans: Vec<_> = fit.settled_segments().rev().take(from_ring).collect();
+        spans.extend(fit.dropped_segments().rev().take(from_outbox));
+        let mut segments = Vec::with_capacity(spans.len() * self.joints.len());
         let mut end_ns = 0;
-        let spans = fit
-            .dropped_segments()
-            .skip(outbox_len.saturating_sub(from_outbox))
-            .chain(fit.settled_segments().skip(in_ring - from_ring));
-        for span in spans {
+        for span in spans.iter().rev() {
             for (j, name) in self.joints.iter().enumerate() {
-                segments.push(messages::segment(name, &span, j));
+                segments.push(messages::segment(name, span, j));
             }
-            end_ns = span.start_ns + span.duration_ns;
+            end_ns = end_ns.max(span.start_ns + span.duration_ns);
         }
         if segments.is_empty() {
             return;
@@ -648,7 +654,7 @@ impl Pipeline {
             } else if let Some(newest) = newest_ns {
                 self.emit_grid_upto(newest, out);
             }
-            self.emit_segments(settled, 0, out);
+            self.emit_segments(settled, out);
             if let (Some(fit), Some(newest)) = (&self.fit, newest_ns)
                 && fit.evaluate(newest, &mut self.derivatives).is_ok()
             {

@@ -513,13 +513,17 @@ impl<S: AccelerationSpline> QuinticStream<S> {
     }
 
     /// Settled segments in the ring, oldest first.
-    pub fn settled_segments(&self) -> impl ExactSizeIterator<Item = SpanRef<'_>> + '_ {
+    pub fn settled_segments(
+        &self,
+    ) -> impl ExactSizeIterator<Item = SpanRef<'_>> + DoubleEndedIterator + '_ {
         (0..self.ring.len).map(move |i| self.ring.get(i))
     }
 
     /// Segments the last push (or finish/reset) dropped from the ring, oldest first: record
     /// them before the next call.
-    pub fn dropped_segments(&self) -> impl ExactSizeIterator<Item = SpanRef<'_>> + '_ {
+    pub fn dropped_segments(
+        &self,
+    ) -> impl ExactSizeIterator<Item = SpanRef<'_>> + DoubleEndedIterator + '_ {
         (0..self.outbox.len).map(move |i| self.outbox.get(i))
     }
 

@@ -1,0 +1,154 @@
+//! Replay throughput, samples/s, 7 joints (tests/fixtures/dynamics/arm7.urdf), in one run side by
+//! side: spline-only and with full dynamics. Each iteration does what `hodyn replay` does for an
+//! in-memory recording of N samples: open the MCAP, decode every JointAccelerations, run the
+//! pipeline, write the input and every output into a new MCAP (zstd chunks) and finish it.
+//! Goals (issue 4): ≥ 300 k samples/s spline-only, ≥ 100 k samples/s with full outputs.
+//! `pipeline_only_*`: the same samples through the pipeline alone (decoded, no MCAP), to show
+//! where the time goes.
+
+use std::hint::black_box;
+use std::io::Cursor;
+
+use criterion::{Criterion, Throughput, criterion_group, criterion_main};
+use hodyn::bag::{BagReader, BagWriter, QosProfile};
+use hodyn::config::HodynConfig;
+use hodyn::dynamics::{Model, ModelConfig};
+use hodyn::msgs::builtin_interfaces::msg::Time;
+use hodyn::msgs::hodyn_msgs::msg::JointAccelerations;
+use hodyn::msgs::std_msgs::msg::Header;
+use hodyn::pipeline::{Output, Pipeline};
+
+const SAMPLES: usize = 20_000;
+const TOPIC: &str = "/joint_accelerations";
+
+fn model() -> Model {
+    let path = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/tests/fixtures/dynamics/arm7.urdf"
+    );
+    let text = std::fs::read_to_string(path).expect("arm7 fixture");
+    Model::from_urdf_str(&text, &ModelConfig::default()).expect("arm7 model")
+}
+
+/// 1 kHz, smooth motion on every joint.
+fn input_bag(joints: &[String]) -> Vec<u8> {
+    let mut writer = BagWriter::new(Cursor::new(Vec::new())).expect("writer");
+    writer
+        .add_topic::<JointAccelerations>(TOPIC, &QosProfile::SENSOR_DATA)
+        .expect("topic");
+    for i in 0..SAMPLES {
+        let stamp_ns = 1_700_000_000_000_000_000 + i as i64 * 1_000_000;
+        let t = i as f64 * 1e-3;
+        let message = JointAccelerations {
+            header: Header {
+                stamp: Time::from_nanos(stamp_ns),
+                frame_id: String::new(),
+            },
+            name: joints.to_vec(),
+            acceleration: (0..joints.len())
+                .map(|j| (1.0 + j as f64) * (t * (1.0 + 0.3 * j as f64)).sin())
+                .collect(),
+        };
+        writer
+            .write(TOPIC, &message, stamp_ns as u64)
+            .expect("write");
+    }
+    writer.finish().expect("finish").into_inner()
+}
+
+fn write_output(writer: &mut BagWriter<Cursor<Vec<u8>>>, output: &Output, t: u64) {
+    let topic = output.topic();
+    let result = match output {
+        Output::Derivatives(m) => writer.write(topic, m, t),
+        Output::Energies(m) => writer.write(topic, m, t),
+        Output::Torques(m) => writer.write(topic, m, t),
+        Output::JointState(m) => writer.write(topic, m, t),
+        Output::Segments(m) => writer.write(topic, m, t),
+        Output::Diagnostics(m) => writer.write(topic, m, t),
+    };
+    result.expect("write output");
+}
+
+/// The replay loop of src/cli/replay.rs over bytes in memory; returns the output size.
+fn replay(input: &[u8], model: Option<Model>) -> usize {
+    let mut pipeline = Pipeline::new(&HodynConfig::default(), model).expect("pipeline");
+    let reader = BagReader::from_bytes(input.to_vec(), "bench input").expect("reader");
+    let mut writer = BagWriter::new(Cursor::new(Vec::new())).expect("writer");
+    let mut outputs = Vec::new();
+    let mut last = 0;
+    for message in reader.messages() {
+        let message = message.expect("message");
+        let channel = &message.channel;
+        let schema = channel.schema.as_ref().expect("schema");
+        writer
+            .add_topic_raw(
+                &channel.topic,
+                &schema.name,
+                std::str::from_utf8(&schema.data).expect("utf8"),
+                &channel.metadata,
+            )
+            .expect("input topic");
+        writer
+            .write_cdr(&channel.topic, &message.data, message.log_time_ns)
+            .expect("input");
+        outputs.clear();
+        let sample: JointAccelerations = message.decode().expect("decode");
+        let _ = pipeline.process(&sample, &mut outputs);
+        for output in &outputs {
+            write_output(&mut writer, output, message.log_time_ns);
+        }
+        last = message.log_time_ns;
+    }
+    outputs.clear();
+    pipeline.finish(&mut outputs);
+    for output in &outputs {
+        write_output(&mut writer, output, last);
+    }
+    writer.finish().expect("finish").into_inner().len()
+}
+
+/// The pipeline alone on decoded samples (no MCAP read or write), for comparison.
+fn pipeline_only(samples: &[JointAccelerations], model: Option<Model>) -> usize {
+    let mut pipeline = Pipeline::new(&HodynConfig::default(), model).expect("pipeline");
+    let mut outputs = Vec::new();
+    let mut count = 0;
+    for sample in samples {
+        outputs.clear();
+        let _ = pipeline.process(sample, &mut outputs);
+        count += outputs.len();
+    }
+    outputs.clear();
+    pipeline.finish(&mut outputs);
+    count + outputs.len()
+}
+
+fn bench(c: &mut Criterion) {
+    let model = model();
+    let joints = model.joint_names().to_vec();
+    assert_eq!(joints.len(), 7);
+    let input = input_bag(&joints);
+    let mut group = c.benchmark_group("replay_7_joints");
+    group.throughput(Throughput::Elements(SAMPLES as u64));
+    group.sample_size(10);
+    group.bench_function("spline_only", |b| {
+        b.iter(|| black_box(replay(black_box(&input), None)))
+    });
+    group.bench_function("full_dynamics", |b| {
+        b.iter(|| black_box(replay(black_box(&input), Some(model.clone()))))
+    });
+    let samples: Vec<JointAccelerations> = BagReader::from_bytes(input.clone(), "input")
+        .expect("reader")
+        .messages()
+        .map(|m| m.expect("message").decode().expect("decode"))
+        .collect();
+    group.bench_function("pipeline_only_spline", |b| {
+        b.iter(|| black_box(pipeline_only(black_box(&samples), None)))
+    });
+    group.bench_function("pipeline_only_dynamics", |b| {
+        b.iter(|| black_box(pipeline_only(black_box(&samples), Some(model.clone()))))
+    });
+    group.finish();
+}
+
+criterion_group!(benches, bench);
+criterion_main!(benches);
