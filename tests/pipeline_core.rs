@@ -723,3 +723,21 @@ fn smoothing_mode_smooths_noisy_samples() {
         "exact {exact} vs smoothed {smoothed}"
     );
 }
+
+#[test]
+fn max_gap_can_change_while_running() {
+    let inputs = scenario_messages(Scenario::FanucRotation);
+    let mut pipeline = Pipeline::new(&config(&[]), None).unwrap();
+    let mut out = Vec::new();
+    for m in &inputs[..10] {
+        pipeline.process(m, &mut out).unwrap();
+    }
+    assert!(pipeline.set_max_gap(0.0).is_err() && pipeline.set_max_gap(f64::NAN).is_err());
+    // 1/30 s spacing is now a gap: the next two samples are a confirmed jump → one restart.
+    pipeline.set_max_gap(0.01).unwrap();
+    for m in &inputs[10..12] {
+        pipeline.process(m, &mut out).unwrap();
+    }
+    assert_eq!(pipeline.counters().gap_restarts, 1);
+    assert_eq!(pipeline.config().input_max_gap_s, 0.01);
+}

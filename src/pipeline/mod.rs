@@ -95,6 +95,8 @@ pub enum PipelineError {
         "parameters `initial.position`/`initial.velocity` need the joint order: set `joints` or give a robot model"
     )]
     InitialWithoutJoints,
+    #[error("parameter `input.max_gap` must be positive and finite, got {0}")]
+    MaxGap(f64),
 }
 
 /// One output message of the pipeline.
@@ -294,6 +296,17 @@ impl Pipeline {
     /// Whether a robot model is loaded (else spline-only).
     pub fn has_model(&self) -> bool {
         self.robot.is_some()
+    }
+
+    /// Changes `input.max_gap` (the one parameter the live node may change while running); it
+    /// applies from the next sample (a held stamp jump is judged by the new value).
+    pub fn set_max_gap(&mut self, max_gap_s: f64) -> Result<(), PipelineError> {
+        if !(max_gap_s > 0.0 && max_gap_s.is_finite()) {
+            return Err(PipelineError::MaxGap(max_gap_s));
+        }
+        self.config.input_max_gap_s = max_gap_s;
+        self.max_gap_ns = (max_gap_s * 1e9).min(i64::MAX as f64) as i64;
+        Ok(())
     }
 
     /// The configuration the pipeline runs with.

@@ -253,4 +253,46 @@ mod tests {
         );
         assert_eq!(stamp_ns(2, 5), Ok(2_000_000_005));
     }
+
+    #[test]
+    fn reason_index_matches_the_reason_table() {
+        let all = [
+            Rejection::LengthMismatch {
+                names: 1,
+                values: 2,
+            },
+            Rejection::Empty,
+            Rejection::DuplicateJoint { joint: "a".into() },
+            Rejection::UnknownJoint { joint: "a".into() },
+            Rejection::MissingJoint { joint: "a".into() },
+            Rejection::NonFinite {
+                joint: "a".into(),
+                value: f64::NAN,
+            },
+            Rejection::StampNotIncreasing {
+                stamp_ns: 1,
+                previous_ns: 2,
+            },
+            Rejection::StampOutlier {
+                stamp_ns: 9,
+                previous_ns: 2,
+            },
+            Rejection::InvalidStamp {
+                sec: -1,
+                nanosec: 0,
+            },
+            Rejection::MalformedCdr {
+                message: "x".into(),
+            },
+            Rejection::FitError {
+                message: "x".into(),
+            },
+        ];
+        assert_eq!(all.len(), Rejection::REASONS.len());
+        for (i, r) in all.iter().enumerate() {
+            assert_eq!(r.reason_index(), i);
+            assert_eq!(Rejection::REASONS[i], r.reason());
+            assert!(!r.to_string().is_empty());
+        }
+    }
 }
