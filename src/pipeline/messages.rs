@@ -92,9 +92,9 @@ impl Robot {
         })
     }
 
-    /// Efforts and energies at one instant from the tracked joints' derivatives; `None` if the
-    /// dynamics refused them (non-finite values).
-    pub fn evaluate(&mut self, d: &[Derivatives]) -> Option<&dynamics::Output> {
+    /// Efforts and energies at one instant from the tracked joints' derivatives, into
+    /// [`output`](Self::output); false if the dynamics refused them (non-finite values).
+    pub fn evaluate(&mut self, d: &[Derivatives]) -> bool {
         for (k, x) in d.iter().enumerate() {
             let m = self.model_index[k];
             for (order, column) in self.scratch.iter_mut().enumerate() {
@@ -109,7 +109,12 @@ impl Robot {
             qddd,
             qdddd,
         };
-        dynamics::evaluate(&self.model, &mut self.data, &x).ok()
+        dynamics::evaluate(&self.model, &mut self.data, &x).is_ok()
+    }
+
+    /// The last [`evaluate`](Self::evaluate)'s results.
+    pub fn output(&self) -> &dynamics::Output {
+        self.data.output()
     }
 
     /// A copy with its own workspace, for queries that must not touch the live one.

@@ -563,11 +563,11 @@ impl Pipeline {
         )));
         let mut effort = Vec::new();
         if let Some(robot) = &mut self.robot
-            && let Some(dynamics) = robot.evaluate(&self.derivatives)
+            && robot.evaluate(&self.derivatives)
         {
-            let dynamics = dynamics.clone();
-            out.push(Output::Energies(robot.energies(header.clone(), &dynamics)));
-            let torques = robot.torques(header.clone(), &self.joints, &dynamics);
+            let dynamics = robot.output();
+            out.push(Output::Energies(robot.energies(header.clone(), dynamics)));
+            let torques = robot.torques(header.clone(), &self.joints, dynamics);
             effort.clone_from(&torques.effort);
             out.push(Output::Torques(torques));
         }

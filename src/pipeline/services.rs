@@ -123,15 +123,16 @@ impl Pipeline {
                 &derivatives,
             ));
             if let Some(robot) = robot.as_mut() {
-                let Some(dynamics) = robot.evaluate(&derivatives).cloned() else {
+                if !robot.evaluate(&derivatives) {
                     return fail(format!("stamps[{index}]: the dynamics refused the state"));
-                };
+                }
+                let dynamics = robot.output();
                 response
                     .energies
-                    .push(robot.energies(header.clone(), &dynamics));
+                    .push(robot.energies(header.clone(), dynamics));
                 response
                     .torques
-                    .push(robot.torques(header, &self.joints, &dynamics));
+                    .push(robot.torques(header, &self.joints, dynamics));
             }
         }
         response.message = format!("{} stamps", request.stamps.len());
