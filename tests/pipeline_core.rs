@@ -741,3 +741,33 @@ fn max_gap_can_change_while_running() {
     assert_eq!(pipeline.counters().gap_restarts, 1);
     assert_eq!(pipeline.config().input_max_gap_s, 0.01);
 }
+
+#[test]
+fn the_first_message_names_the_joints_and_must_be_valid() {
+    let names = |v: &[&str]| v.iter().map(|s| (*s).to_owned()).collect::<Vec<String>>();
+    let mut pipeline = Pipeline::new(&config(&[]), None).unwrap();
+    let mut out = Vec::new();
+    let dup = message(START_STAMP_NS, &names(&["a", "a"]), &[1.0, 2.0]);
+    assert_eq!(
+        pipeline.process(&dup, &mut out).unwrap_err().reason(),
+        "duplicate_joint"
+    );
+    let nan = message(START_STAMP_NS, &names(&["a", "b"]), &[1.0, f64::NAN]);
+    assert_eq!(
+        pipeline.process(&nan, &mut out).unwrap_err().reason(),
+        "non_finite"
+    );
+    assert!(pipeline.joint_names().is_empty());
+    let good = message(START_STAMP_NS, &names(&["b", "a"]), &[1.0, 2.0]);
+    pipeline.process(&good, &mut out).unwrap();
+    assert_eq!(pipeline.joint_names(), ["b", "a"]);
+    let other = message(
+        START_STAMP_NS + 10_000_000,
+        &names(&["a", "c"]),
+        &[1.0, 2.0],
+    );
+    assert_eq!(
+        pipeline.process(&other, &mut out).unwrap_err().reason(),
+        "unknown_joint"
+    );
+}

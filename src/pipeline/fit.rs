@@ -34,42 +34,56 @@ macro_rules! delegate {
 }
 
 impl AccelerationSpline for Solver {
+    // #[inline]: called per knot and joint in the stream's inner loops.
+    #[inline]
     fn joint_count(&self) -> usize {
         delegate!(self, s => s.joint_count())
     }
+    #[inline]
     fn push(&mut self, spacing_s: f64, samples: &[f64]) -> Result<(), SplineError> {
         delegate!(self, s => s.push(spacing_s, samples))
     }
+    #[inline]
     fn solve(&mut self) -> Result<(), SplineError> {
         delegate!(self, s => s.solve())
     }
+    #[inline]
     fn min_knots(&self) -> usize {
         delegate!(self, s => s.min_knots())
     }
+    #[inline]
     fn knot_count(&self) -> usize {
         delegate!(self, s => s.knot_count())
     }
+    #[inline]
     fn settled_count(&self) -> usize {
         delegate!(self, s => s.settled_count())
     }
+    #[inline]
     fn forced_settle_count(&self) -> u64 {
         delegate!(self, s => s.forced_settle_count())
     }
+    #[inline]
     fn value(&self, knot: usize, joint: usize) -> f64 {
         delegate!(self, s => s.value(knot, joint))
     }
+    #[inline]
     fn snap(&self, knot: usize, joint: usize) -> f64 {
         delegate!(self, s => s.snap(knot, joint))
     }
+    #[inline]
     fn spacing(&self, knot: usize) -> f64 {
         delegate!(self, s => s.spacing(knot))
     }
+    #[inline]
     fn release_before(&mut self, knot: usize) {
         delegate!(self, s => s.release_before(knot))
     }
+    #[inline]
     fn settle_all(&mut self) {
         delegate!(self, s => s.settle_all())
     }
+    #[inline]
     fn reset(&mut self) {
         delegate!(self, s => s.reset())
     }

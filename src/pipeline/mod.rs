@@ -358,6 +358,17 @@ impl Pipeline {
     ) -> Result<(), Rejection> {
         let stamp_ns = validate::stamp_ns(input.header.stamp.sec, input.header.stamp.nanosec)?;
         if self.joints.is_empty() {
+            // The first valid message names the joints: they must be distinct (map_joints
+            // assumes distinct tracked names).
+            if let Some(joint) = input
+                .name
+                .iter()
+                .enumerate()
+                .find_map(|(i, n)| input.name[..i].contains(n).then(|| n.clone()))
+                && input.name.len() == input.acceleration.len()
+            {
+                return Err(Rejection::DuplicateJoint { joint });
+            }
             validate::map_joints(
                 &input.name,
                 &input.name,

@@ -139,7 +139,7 @@ pub fn stamp_ns(sec: i32, nanosec: u32) -> Result<i64, Rejection> {
 }
 
 /// Maps a message's joint order onto the tracked order: `order[k]` is the index in the message
-/// of tracked joint k. Reuses `order`'s allocation.
+/// of tracked joint k. Reuses `order`'s allocation. `tracked` must hold distinct names.
 pub fn map_joints(
     tracked: &[String],
     names: &[String],
@@ -154,6 +154,13 @@ pub fn map_joints(
     }
     if names.is_empty() {
         return Err(Rejection::Empty);
+    }
+    // Fast path, the usual case: exactly the tracked names in the tracked order (tracked names
+    // are distinct, so no duplicate check is needed).
+    if names == tracked {
+        order.clear();
+        order.extend(0..names.len());
+        return check_finite(names, values, order);
     }
     for (i, name) in names.iter().enumerate() {
         if names[..i].contains(name) {
@@ -185,7 +192,11 @@ pub fn map_joints(
             }
         }
     }
-    for &i in order.iter() {
+    check_finite(names, values, order)
+}
+
+fn check_finite(names: &[String], values: &[f64], order: &[usize]) -> Result<(), Rejection> {
+    for &i in order {
         if !values[i].is_finite() {
             return Err(Rejection::NonFinite {
                 joint: names[i].clone(),
