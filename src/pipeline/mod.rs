@@ -95,6 +95,8 @@ pub enum PipelineError {
         "parameters `initial.position`/`initial.velocity` need the joint order: set `joints` or give a robot model"
     )]
     InitialWithoutJoints,
+    #[error("parameter `input.max_gap` must be positive and finite, got {0}")]
+    MaxGap(f64),
 }
 
 /// One output message of the pipeline.
@@ -296,6 +298,17 @@ impl Pipeline {
         self.robot.is_some()
     }
 
+    /// Changes `input.max_gap` (the one parameter the live node may change while running); it
+    /// applies from the next sample (a held stamp jump is judged by the new value).
+    pub fn set_max_gap(&mut self, max_gap_s: f64) -> Result<(), PipelineError> {
+        if !(max_gap_s > 0.0 && max_gap_s.is_finite()) {
+            return Err(PipelineError::MaxGap(max_gap_s));
+        }
+        self.config.input_max_gap_s = max_gap_s;
+        self.max_gap_ns = (max_gap_s * 1e9).min(i64::MAX as f64) as i64;
+        Ok(())
+    }
+
     /// The configuration the pipeline runs with.
     pub fn config(&self) -> &HodynConfig {
         &self.config
@@ -345,6 +358,17 @@ impl Pipeline {
     ) -> Result<(), Rejection> {
         let stamp_ns = validate::stamp_ns(input.header.stamp.sec, input.header.stamp.nanosec)?;
         if self.joints.is_empty() {
+            // The first valid message names the joints: they must be distinct (map_joints
+            // assumes distinct tracked names).
+            if let Some(joint) = input
+                .name
+                .iter()
+                .enumerate()
+                .find_map(|(i, n)| input.name[..i].contains(n).then(|| n.clone()))
+                && input.name.len() == input.acceleration.len()
+            {
+                return Err(Rejection::DuplicateJoint { joint });
+            }
             validate::map_joints(
                 &input.name,
                 &input.name,
@@ -514,7 +538,7 @@ impl Pipeline {
                 }
             }
         }
-        self.emit_segments(outcome.newly_settled, outcome.dropped, out);
+        self.emit_segments(outcome.newly_settled, out);
         Ok(())
     }
 
@@ -531,10 +555,11 @@ impl Pipeline {
     /// Derivatives (+ energies, torques), JointState at `stamp_ns`.
     fn emit_at(&mut self, stamp_ns: i64, out: &mut Vec<Output>) {
         let Some(fit) = &self.fit else { return };
-        // The stream's own lag output where it applies (its closed-form knot values), so the
-        // per-sample outputs equal `QuinticStream::lagged` bit for bit; elsewhere evaluate.
+        // The stream evaluated its lagged knot in this push already: reuse it.
         match fit.lagged() {
-            Some((lag_ns, lagged)) if lag_ns == stamp_ns => self.derivatives.copy_from_slice(lagged),
+            Some((lagged_ns, lagged)) if lagged_ns == stamp_ns => {
+                self.derivatives.copy_from_slice(lagged);
+            }
             _ => {
                 if fit.evaluate(stamp_ns, &mut self.derivatives).is_err() {
                     return;
@@ -549,11 +574,11 @@ impl Pipeline {
         )));
         let mut effort = Vec::new();
         if let Some(robot) = &mut self.robot
-            && let Some(dynamics) = robot.evaluate(&self.derivatives)
+            && robot.evaluate(&self.derivatives)
         {
-            let dynamics = dynamics.clone();
-            out.push(Output::Energies(robot.energies(header.clone(), &dynamics)));
-            let torques = robot.torques(header.clone(), &self.joints, &dynamics);
+            let dynamics = robot.output();
+            out.push(Output::Energies(robot.energies(header.clone(), dynamics)));
+            let torques = robot.torques(header.clone(), &self.joints, dynamics);
             effort.clone_from(&torques.effort);
             out.push(Output::Torques(torques));
         }
@@ -565,28 +590,26 @@ impl Pipeline {
         )));
     }
 
-    /// The SegmentArray of the `settled` newest segments (of which `dropped`… may already have
-    /// left the ring into the stream's outbox).
-    fn emit_segments(&mut self, settled: usize, _dropped: usize, out: &mut Vec<Output>) {
+    /// The SegmentArray of the `settled` newest segments.
+    fn emit_segments(&mut self, settled: usize, out: &mut Vec<Output>) {
         let Some(fit) = &self.fit else { return };
         if settled == 0 {
             return;
         }
+        // The newest `settled` spans: the ring's tail, and (if the ring overflowed in this
+        // push) the outbox's tail before it. Walk from the end: the ring holds up to `window`.
         let in_ring = fit.settled_segments().len();
         let from_ring = settled.min(in_ring);
-        let from_outbox = settled - from_ring;
-        let outbox_len = fit.dropped_segments().len();
-        let mut segments = Vec::with_capacity(settled * self.joints.len());
+        let from_outbox = (settled - from_ring).min(fit.dropped_segments().len());
+        let mut spans: Vec<_> = fit.settled_segments().rev().take(from_ring).collect();
+        spans.extend(fit.dropped_segments().rev().take(from_outbox));
+        let mut segments = Vec::with_capacity(spans.len() * self.joints.len());
         let mut end_ns = 0;
-        let spans = fit
-            .dropped_segments()
-            .skip(outbox_len.saturating_sub(from_outbox))
-            .chain(fit.settled_segments().skip(in_ring - from_ring));
-        for span in spans {
+        for span in spans.iter().rev() {
             for (j, name) in self.joints.iter().enumerate() {
-                segments.push(messages::segment(name, &span, j));
+                segments.push(messages::segment(name, span, j));
             }
-            end_ns = span.start_ns + span.duration_ns;
+            end_ns = end_ns.max(span.start_ns + span.duration_ns);
         }
         if segments.is_empty() {
             return;
@@ -655,7 +678,7 @@ impl Pipeline {
             } else if let Some(newest) = newest_ns {
                 self.emit_grid_upto(newest, out);
             }
-            self.emit_segments(settled, 0, out);
+            self.emit_segments(settled, out);
             if let (Some(fit), Some(newest)) = (&self.fit, newest_ns)
                 && fit.evaluate(newest, &mut self.derivatives).is_ok()
             {
