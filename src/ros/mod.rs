@@ -1,4 +1,8 @@
 //! The ROS 2 adapter: command-line conventions, parameters, and (with the live node) topics and
 //! services over ros2-client.
 
+pub mod dds;
+pub mod node;
+pub mod params;
+pub mod recorder;
 pub mod ros_args;

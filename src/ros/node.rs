@@ -1,0 +1,893 @@
+//! The live node: one DDS participant, the subscription to `joint_accelerations`, a publisher
+//! per output topic, the three hodyn services, the parameter services, `/diagnostics` at 1 Hz
+//! wall clock and the optional recording.
+//!
+//! Everything that touches the processing core runs in one task (a `select!` loop), so the
+//! core needs no lock; samples, service calls and parameter changes are handled in arrival
+//! order. The core is behind [`Core`] so the transport can be tested on its own.
+
+use std::future::Future;
+use std::path::PathBuf;
+use std::pin::Pin;
+use std::sync::{Arc, Mutex};
+use std::time::{Duration, Instant};
+
+use futures::StreamExt;
+use ros2_client::{
+    Node, NodeOptions, Publisher, ServiceMapping, ServiceTypeName, log::LogLevel, rosout,
+};
+
+use super::dds::{self, DdsEnvironment, NameResolver};
+use super::params::{Change, ParameterSet};
+use super::recorder::{Recorder, RecordingSummary};
+use super::ros_args::RosArgs;
+use crate::bag::schema::QosProfile as BagQos;
+use crate::config::{HodynConfig, InputQos, ParameterValue, params_file};
+use crate::dynamics::{Model, ModelConfig};
+use crate::msgs::builtin_interfaces::msg::Time;
+use crate::msgs::diagnostic_msgs::msg::{DiagnosticArray, DiagnosticStatus, KeyValue};
+use crate::msgs::hodyn_msgs::msg::{
+    AccelerationEnergies, HigherOrderTorques, JointAccelerations, JointHigherDerivatives,
+    SegmentArray,
+};
+use crate::msgs::hodyn_msgs::srv::{
+    Evaluate_Request, Evaluate_Response, GetSegments_Request, GetSegments_Response, Reset_Request,
+    Reset_Response,
+};
+use crate::msgs::sensor_msgs::msg::JointState;
+use crate::msgs::std_msgs::msg::{Header, String as RosString};
+use crate::msgs::{self, RosMessage};
+
+/// Topic names, relative to the node's namespace (DESIGN.md §4).
+pub mod topics {
+    pub const INPUT: &str = "joint_accelerations";
+    pub const DERIVATIVES: &str = "joint_higher_derivatives";
+    pub const ENERGIES: &str = "acceleration_energies";
+    pub const TORQUES: &str = "higher_order_torques";
+    pub const JOINT_STATE: &str = "estimated_joint_states";
+    pub const SEGMENTS: &str = "segments";
+    pub const DIAGNOSTICS: &str = "/diagnostics";
+    pub const ROBOT_DESCRIPTION: &str = "/robot_description";
+}
+
+/// One output message of the core.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Published {
+    Derivatives(JointHigherDerivatives),
+    Energies(AccelerationEnergies),
+    Torques(HigherOrderTorques),
+    JointState(JointState),
+    Segments(SegmentArray),
+    Diagnostics(DiagnosticArray),
+}
+
+/// The processing core as the node uses it (the pipeline in the binary; a stand-in in tests).
+pub trait Core: Send {
+    /// Processes one sample; on rejection returns the reason (the core counts it).
+    fn process(
+        &mut self,
+        input: &JointAccelerations,
+        out: &mut Vec<Published>,
+    ) -> Result<(), String>;
+    /// Emits what is still pending at the end of the input.
+    fn finish(&mut self, out: &mut Vec<Published>);
+    fn reset(&mut self, request: &Reset_Request) -> Reset_Response;
+    fn evaluate(&self, request: &Evaluate_Request) -> Evaluate_Response;
+    fn get_segments(&self, request: &GetSegments_Request) -> GetSegments_Response;
+    /// The core's counters as a diagnostic status.
+    fn diagnostic_status(&self) -> DiagnosticStatus;
+    /// A new `input.max_gap` (s) while running.
+    fn set_max_gap(&mut self, max_gap_s: f64) -> Result<(), String>;
+}
+
+/// Builds the core once the configuration and the robot model (if any) are known.
+pub type CoreFactory =
+    Box<dyn Fn(&HodynConfig, Option<Model>) -> Result<Box<dyn Core>, String> + Send>;
+
+/// Why the node could not start or stopped with an error.
+#[derive(Debug, thiserror::Error)]
+pub enum NodeError {
+    #[error(transparent)]
+    Dds(#[from] dds::DdsError),
+    #[error(transparent)]
+    Params(#[from] params_file::ParamsFileError),
+    #[error(transparent)]
+    Parameter(#[from] crate::config::ParameterError),
+    #[error("robot model: {0}")]
+    Model(String),
+    #[error("processing core: {0}")]
+    Core(String),
+    #[error("recording: {0}")]
+    Recording(#[from] crate::bag::BagError),
+    #[error("creating {what}: {message}")]
+    Create { what: String, message: String },
+}
+
+fn create_err(what: impl Into<String>) -> impl FnOnce(ros2_client::CreateError) -> NodeError {
+    let what = what.into();
+    move |e| NodeError::Create {
+        what,
+        message: format!("{e:?}"),
+    }
+}
+
+/// Start-up options of [`run`].
+pub struct NodeOptionsHodyn {
+    pub ros_args: RosArgs,
+    /// `--config` files, applied before `--params-file` files.
+    pub config_files: Vec<PathBuf>,
+    pub dds: DdsEnvironment,
+    /// Shared live figures (for `hodyn demo`'s status line).
+    pub live: Option<Arc<Mutex<LiveStatus>>>,
+    /// Lets a caller see the effective configuration before the core exists (demo).
+    pub extra_parameters: Vec<(String, ParameterValue)>,
+}
+
+/// The latest values, for a status line.
+#[derive(Clone, Debug, Default)]
+pub struct LiveStatus {
+    pub received: u64,
+    pub rejected: u64,
+    pub input_rate_hz: f64,
+    pub latest_jerk: Option<f64>,
+    pub latest_snap: Option<f64>,
+    pub latest_e1: Option<f64>,
+    pub latest_q_dot: Option<f64>,
+    /// Receive → all outputs published, last sample (µs).
+    pub latest_latency_us: Option<f64>,
+    pub processing_p50_us: f64,
+    pub processing_p99_us: f64,
+    pub recorded: u64,
+    pub spline_only: Option<bool>,
+}
+
+/// What a finished run did.
+#[derive(Clone, Debug, Default)]
+pub struct RunSummary {
+    pub received: u64,
+    pub rejected: u64,
+    pub published: u64,
+    pub publish_errors: u64,
+    pub recording: Option<RecordingSummary>,
+    pub processing_p50_us: f64,
+    pub processing_p99_us: f64,
+}
+
+/// Node name, namespace and the merged parameter values from params files and `-p`.
+pub fn startup_parameters(
+    ros_args: &RosArgs,
+    config_files: &[PathBuf],
+    extra: &[(String, ParameterValue)],
+) -> Result<(NameResolver, Vec<(String, ParameterValue)>), NodeError> {
+    let node_name = ros_args.node_name.clone().unwrap_or_else(|| "hodyn".into());
+    let namespace = ros_args.namespace.clone().unwrap_or_else(|| "/".into());
+    let resolver = NameResolver::new(&namespace, &node_name, &ros_args.remaps);
+    let fqn = resolver.node_fqn();
+    let mut values: Vec<(String, ParameterValue)> = extra.to_vec();
+    for file in config_files.iter().chain(&ros_args.params_files) {
+        values.extend(params_file::read(file, &fqn)?);
+    }
+    values.extend(ros_args.parameters.iter().cloned());
+    Ok((resolver, values))
+}
+
+/// The service wire format: the parameter, else RMW_IMPLEMENTATION.
+pub fn service_mapping(parameter: &str, rmw_implementation: Option<&str>) -> ServiceMapping {
+    match parameter {
+        "enhanced" => ServiceMapping::Enhanced,
+        "cyclone" => ServiceMapping::Cyclone,
+        _ if rmw_implementation.is_some_and(|r| r.trim() == "rmw_cyclonedds_cpp") => {
+            ServiceMapping::Cyclone
+        }
+        _ => ServiceMapping::Enhanced,
+    }
+}
+
+/// Builds the robot model from URDF text with the configuration's joints and gravity.
+pub fn model_from_urdf(urdf: &str, config: &HodynConfig) -> Result<Model, String> {
+    let model_config = ModelConfig {
+        joints: (!config.joints.is_empty()).then(|| config.joints.clone()),
+        gravity: config.gravity,
+        ..ModelConfig::default()
+    };
+    Model::from_urdf_str(urdf, &model_config).map_err(|e| e.to_string())
+}
+
+struct Outputs {
+    derivatives: Publisher<JointHigherDerivatives>,
+    energies: Publisher<AccelerationEnergies>,
+    torques: Publisher<HigherOrderTorques>,
+    joint_state: Publisher<JointState>,
+    segments: Publisher<SegmentArray>,
+    diagnostics: Publisher<DiagnosticArray>,
+    /// Resolved names, for the recording, in the order of [`Published`].
+    names: [String; 6],
+    errors: u64,
+    count: u64,
+}
+
+fn published_index(p: &Published) -> usize {
+    match p {
+        Published::Derivatives(_) => 0,
+        Published::Energies(_) => 1,
+        Published::Torques(_) => 2,
+        Published::JointState(_) => 3,
+        Published::Segments(_) => 4,
+        Published::Diagnostics(_) => 5,
+    }
+}
+
+fn stamp_of(p: &Published) -> &Time {
+    match p {
+        Published::Derivatives(m) => &m.header.stamp,
+        Published::Energies(m) => &m.header.stamp,
+        Published::Torques(m) => &m.header.stamp,
+        Published::JointState(m) => &m.header.stamp,
+        Published::Segments(m) => &m.header.stamp,
+        Published::Diagnostics(m) => &m.header.stamp,
+    }
+}
+
+impl Outputs {
+    fn publish(&mut self, p: Published, recorder: Option<&Recorder>) {
+        if let Some(rec) = recorder {
+            let topic = &self.names[published_index(&p)];
+            let stamp = stamp_of(&p).as_nanos().max(0) as u64;
+            match &p {
+                Published::Derivatives(m) => rec.record(topic, m, stamp),
+                Published::Energies(m) => rec.record(topic, m, stamp),
+                Published::Torques(m) => rec.record(topic, m, stamp),
+                Published::JointState(m) => rec.record(topic, m, stamp),
+                Published::Segments(m) => rec.record(topic, m, stamp),
+                Published::Diagnostics(m) => rec.record(topic, m, stamp),
+            }
+        }
+        let ok = match p {
+            Published::Derivatives(m) => self.derivatives.publish(m).is_ok(),
+            Published::Energies(m) => self.energies.publish(m).is_ok(),
+            Published::Torques(m) => self.torques.publish(m).is_ok(),
+            Published::JointState(m) => self.joint_state.publish(m).is_ok(),
+            Published::Segments(m) => self.segments.publish(m).is_ok(),
+            Published::Diagnostics(m) => self.diagnostics.publish(m).is_ok(),
+        };
+        self.count += 1;
+        if !ok {
+            self.errors += 1;
+        }
+    }
+}
+
+/// Processing times of the recent samples (ns), for p50/p99.
+struct TimingRing {
+    values: Vec<u64>,
+    next: usize,
+    scratch: Vec<u64>,
+}
+
+impl TimingRing {
+    const CAPACITY: usize = 8192;
+
+    fn new() -> Self {
+        Self {
+            values: Vec::with_capacity(Self::CAPACITY),
+            next: 0,
+            scratch: Vec::with_capacity(Self::CAPACITY),
+        }
+    }
+
+    fn push(&mut self, ns: u64) {
+        if self.values.len() < Self::CAPACITY {
+            self.values.push(ns);
+        } else {
+            self.values[self.next] = ns;
+        }
+        self.next = (self.next + 1) % Self::CAPACITY;
+    }
+
+    /// (p50, p99) in µs.
+    fn percentiles_us(&mut self) -> (f64, f64) {
+        if self.values.is_empty() {
+            return (0.0, 0.0);
+        }
+        self.scratch.clear();
+        self.scratch.extend_from_slice(&self.values);
+        self.scratch.sort_unstable();
+        let at = |q: f64| {
+            let i = ((self.scratch.len() - 1) as f64 * q).round() as usize;
+            self.scratch[i] as f64 / 1e3
+        };
+        (at(0.5), at(0.99))
+    }
+}
+
+fn kv(key: &str, value: impl ToString) -> KeyValue {
+    KeyValue {
+        key: key.to_owned(),
+        value: value.to_string(),
+    }
+}
+
+/// Runs the node until `shutdown` completes, then finishes the core's pending outputs and the
+/// recording.
+pub async fn run(
+    options: NodeOptionsHodyn,
+    factory: CoreFactory,
+    shutdown: Pin<Box<dyn Future<Output = ()> + Send>>,
+) -> Result<RunSummary, NodeError> {
+    let (resolver, values) = startup_parameters(
+        &options.ros_args,
+        &options.config_files,
+        &options.extra_parameters,
+    )?;
+    let (mut parameters, config) = ParameterSet::new(&values)?;
+    let mapping_parameter = match parameters.get("services.mapping") {
+        Some(ParameterValue::String(s)) => s.clone(),
+        _ => "auto".into(),
+    };
+    let mapping = service_mapping(
+        &mapping_parameter,
+        std::env::var("RMW_IMPLEMENTATION").ok().as_deref(),
+    );
+    let use_sim_time = matches!(
+        parameters.get("use_sim_time"),
+        Some(ParameterValue::Bool(true))
+    );
+
+    let context = options.dds.new_context()?;
+    let mut node: Node = context
+        .new_node(
+            resolver.ros_node_name()?,
+            NodeOptions::new()
+                .enable_rosout(true)
+                .start_parameter_services(false),
+        )
+        .map_err(|e| NodeError::Create {
+            what: format!("node {}", resolver.node_fqn()),
+            message: format!("{e:?}"),
+        })?;
+    if use_sim_time {
+        node.set_parameter("use_sim_time", ros2_client::ParameterValue::Boolean(true))
+            .map_err(|message| NodeError::Create {
+                what: "use_sim_time".into(),
+                message,
+            })?;
+    }
+    let spinner = node.spinner().map_err(create_err("the node's spinner"))?;
+    let spinner_task = tokio::spawn(spinner.spin());
+
+    let reliable = dds::reliable_qos();
+    let input_qos = match config.input_qos {
+        InputQos::SensorData => dds::sensor_data_qos(),
+        InputQos::Reliable => reliable.clone(),
+    };
+
+    // Topics.
+    macro_rules! topic {
+        ($name:expr, $t:ty, $qos:expr) => {{
+            let resolved = resolver.ros_name($name)?;
+            node.create_topic(&resolved, dds::message_type_name::<$t>(), $qos)
+                .map_err(create_err(format!("topic {}", resolver.resolve($name))))?
+        }};
+    }
+    let input_topic = topic!(topics::INPUT, JointAccelerations, &input_qos);
+    let input = node
+        .create_subscription::<JointAccelerations>(&input_topic, Some(input_qos.clone()))
+        .map_err(create_err("the input subscription"))?;
+    macro_rules! out {
+        ($name:expr, $t:ty) => {{
+            let t = topic!($name, $t, &reliable);
+            node.create_publisher::<$t>(&t, Some(reliable.clone()))
+                .map_err(create_err(format!("publisher {}", resolver.resolve($name))))?
+        }};
+    }
+    let mut outputs = Outputs {
+        derivatives: out!(topics::DERIVATIVES, JointHigherDerivatives),
+        energies: out!(topics::ENERGIES, AccelerationEnergies),
+        torques: out!(topics::TORQUES, HigherOrderTorques),
+        joint_state: out!(topics::JOINT_STATE, JointState),
+        segments: out!(topics::SEGMENTS, SegmentArray),
+        diagnostics: out!(topics::DIAGNOSTICS, DiagnosticArray),
+        names: [
+            topics::DERIVATIVES,
+            topics::ENERGIES,
+            topics::TORQUES,
+            topics::JOINT_STATE,
+            topics::SEGMENTS,
+            topics::DIAGNOSTICS,
+        ]
+        .map(|n| resolver.resolve(n)),
+        errors: 0,
+        count: 0,
+    };
+
+    // Services.
+    macro_rules! server {
+        ($name:expr, $pkg:expr, $srv:expr, $req:ty, $resp:ty) => {{
+            let resolved = resolver.ros_name($name)?;
+            node.create_server::<$req, $resp>(
+                mapping,
+                &resolved,
+                &ServiceTypeName::new($pkg, $srv),
+                reliable.clone(),
+                reliable.clone(),
+            )
+            .map_err(create_err(format!("service {}", resolver.resolve($name))))?
+        }};
+    }
+    let evaluate = server!(
+        "~/evaluate",
+        "hodyn_msgs",
+        "Evaluate",
+        Evaluate_Request,
+        Evaluate_Response
+    );
+    let get_segments = server!(
+        "~/get_segments",
+        "hodyn_msgs",
+        "GetSegments",
+        GetSegments_Request,
+        GetSegments_Response
+    );
+    let reset = server!(
+        "~/reset",
+        "hodyn_msgs",
+        "Reset",
+        Reset_Request,
+        Reset_Response
+    );
+    use ros2_client::rcl_interfaces as rcl;
+    let p_list = server!(
+        "~/list_parameters",
+        "rcl_interfaces",
+        "ListParameters",
+        rcl::ListParametersRequest,
+        rcl::ListParametersResponse
+    );
+    let p_get = server!(
+        "~/get_parameters",
+        "rcl_interfaces",
+        "GetParameters",
+        rcl::GetParametersRequest,
+        rcl::GetParametersResponse
+    );
+    let p_types = server!(
+        "~/get_parameter_types",
+        "rcl_interfaces",
+        "GetParameterTypes",
+        rcl::GetParameterTypesRequest,
+        rcl::GetParameterTypesResponse
+    );
+    let p_set = server!(
+        "~/set_parameters",
+        "rcl_interfaces",
+        "SetParameters",
+        rcl::SetParametersRequest,
+        rcl::SetParametersResponse
+    );
+    let p_set_atomic = server!(
+        "~/set_parameters_atomically",
+        "rcl_interfaces",
+        "SetParametersAtomically",
+        rcl::SetParametersRequest,
+        rcl::SetParametersAtomicallyResponse
+    );
+    let p_describe = server!(
+        "~/describe_parameters",
+        "rcl_interfaces",
+        "DescribeParameters",
+        rcl::DescribeParametersRequest,
+        rcl::DescribeParametersResponse
+    );
+
+    // The robot model: file, parameter, or the latched topic (whichever comes first: a
+    // description that arrives after the first sample is too late for this run).
+    let mut model_text: Option<(String, String)> = None;
+    if !config.robot_description_file.is_empty() {
+        let text = std::fs::read_to_string(&config.robot_description_file).map_err(|e| {
+            NodeError::Model(format!(
+                "{}: cannot read: {e}",
+                config.robot_description_file
+            ))
+        })?;
+        model_text = Some((config.robot_description_file.clone(), text));
+    } else if !config.robot_description.is_empty() {
+        model_text = Some((
+            "parameter robot_description".into(),
+            config.robot_description.clone(),
+        ));
+    }
+    let description_sub = if model_text.is_none() {
+        let t = topic!(topics::ROBOT_DESCRIPTION, RosString, &dds::latched_qos());
+        Some(
+            node.create_subscription::<RosString>(&t, Some(dds::latched_qos()))
+                .map_err(create_err("the /robot_description subscription"))?,
+        )
+    } else {
+        None
+    };
+
+    let mut core: Option<Box<dyn Core>> = None;
+    let build_core = |text: Option<&(String, String)>,
+                      config: &HodynConfig|
+     -> Result<Box<dyn Core>, NodeError> {
+        let model = match text {
+            Some((source, urdf)) => Some(
+                model_from_urdf(urdf, config)
+                    .map_err(|e| NodeError::Model(format!("{source}: {e}")))?,
+            ),
+            None => None,
+        };
+        factory(config, model).map_err(NodeError::Core)
+    };
+    if model_text.is_some() {
+        core = Some(build_core(model_text.as_ref(), &config)?);
+        rosout!(
+            node,
+            LogLevel::Info,
+            "robot model from {}",
+            model_text
+                .as_ref()
+                .map(|(s, _)| s.as_str())
+                .unwrap_or_default()
+        );
+    }
+
+    // Recording.
+    let recorder = if config.record_path.is_empty() {
+        None
+    } else {
+        let rec = Recorder::start(std::path::Path::new(&config.record_path))?;
+        let input_bag_qos = match config.input_qos {
+            InputQos::SensorData => BagQos::SENSOR_DATA,
+            InputQos::Reliable => BagQos::RELIABLE,
+        };
+        rec.add_topic::<JointAccelerations>(&resolver.resolve(topics::INPUT), input_bag_qos);
+        rec.add_topic::<JointHigherDerivatives>(&outputs.names[0], BagQos::RELIABLE);
+        rec.add_topic::<AccelerationEnergies>(&outputs.names[1], BagQos::RELIABLE);
+        rec.add_topic::<HigherOrderTorques>(&outputs.names[2], BagQos::RELIABLE);
+        rec.add_topic::<JointState>(&outputs.names[3], BagQos::RELIABLE);
+        rec.add_topic::<SegmentArray>(&outputs.names[4], BagQos::RELIABLE);
+        rec.add_topic::<DiagnosticArray>(&outputs.names[5], BagQos::RELIABLE);
+        rosout!(node, LogLevel::Info, "recording to {}", config.record_path);
+        Some(rec)
+    };
+    let input_topic_name = resolver.resolve(topics::INPUT);
+
+    rosout!(
+        node,
+        LogLevel::Info,
+        "{} ready: input {} ({}), services {} ({:?} mapping), domain {}",
+        resolver.node_fqn(),
+        input_topic_name,
+        match config.input_qos {
+            InputQos::SensorData => "sensor_data",
+            InputQos::Reliable => "reliable",
+        },
+        resolver.resolve("~/evaluate"),
+        mapping,
+        options.dds.domain_id
+    );
+
+    let mut shutdown = shutdown;
+    let mut input_stream = Box::pin(input.async_stream());
+    let mut evaluate_stream = evaluate.receive_request_stream();
+    let mut get_segments_stream = get_segments.receive_request_stream();
+    let mut reset_stream = reset.receive_request_stream();
+    let mut p_list_stream = p_list.receive_request_stream();
+    let mut p_get_stream = p_get.receive_request_stream();
+    let mut p_types_stream = p_types.receive_request_stream();
+    let mut p_set_stream = p_set.receive_request_stream();
+    let mut p_set_atomic_stream = p_set_atomic.receive_request_stream();
+    let mut p_describe_stream = p_describe.receive_request_stream();
+    let mut description_stream = description_sub.as_ref().map(|s| Box::pin(s.async_stream()));
+    let mut diagnostics_timer = tokio::time::interval(Duration::from_secs(1));
+    diagnostics_timer.set_missed_tick_behavior(tokio::time::MissedTickBehavior::Delay);
+
+    let mut out: Vec<Published> = Vec::with_capacity(16);
+    let mut timing = TimingRing::new();
+    let mut received: u64 = 0;
+    let mut rejected: u64 = 0;
+    let mut received_at_last_report: u64 = 0;
+    let mut last_report = Instant::now();
+    let mut said_spline_only = false;
+    let mut pending_max_gap: Option<f64> = None;
+    let live = options.live.clone();
+
+    let ensure_core = |core: &mut Option<Box<dyn Core>>,
+                       said: &mut bool,
+                       node: &Node,
+                       model_text: &Option<(String, String)>|
+     -> Result<(), NodeError> {
+        if core.is_none() {
+            if model_text.is_none() && !*said {
+                *said = true;
+                rosout!(
+                    *node,
+                    LogLevel::Info,
+                    "no robot model (robot_description_file, robot_description or {}): spline-only, \
+                     no torques or energies",
+                    topics::ROBOT_DESCRIPTION
+                );
+            }
+            *core = Some(build_core(model_text.as_ref(), &config)?);
+        }
+        Ok(())
+    };
+
+    async fn next_opt<S: futures::Stream + Unpin>(s: &mut Option<S>) -> Option<S::Item> {
+        match s {
+            Some(s) => s.next().await,
+            None => std::future::pending().await,
+        }
+    }
+
+    loop {
+        tokio::select! {
+            biased;
+            () = &mut shutdown => break,
+            sample = input_stream.next() => {
+                let Some(sample) = sample else { break };
+                let (msg, _info) = match sample {
+                    Ok(m) => m,
+                    Err(e) => {
+                        rosout!(node, LogLevel::Warn, "{input_topic_name}: unreadable sample: {e:?}");
+                        continue;
+                    }
+                };
+                let started = Instant::now();
+                received += 1;
+                ensure_core(&mut core, &mut said_spline_only, &node, &model_text)?;
+                let Some(c) = core.as_mut() else { continue };
+                if let Some(gap) = pending_max_gap.take() {
+                    if let Err(e) = c.set_max_gap(gap) {
+                        rosout!(node, LogLevel::Warn, "input.max_gap: {e}");
+                    }
+                }
+                if let Some(rec) = &recorder {
+                    let stamp = msg.header.stamp.as_nanos().max(0) as u64;
+                    rec.record(&input_topic_name, &msg, stamp);
+                }
+                out.clear();
+                let processed = c.process(&msg, &mut out);
+                let elapsed_process = started.elapsed();
+                timing.push(elapsed_process.as_nanos() as u64);
+                if let Err(reason) = processed {
+                    rejected += 1;
+                    if rejected <= 5 || rejected.is_power_of_two() {
+                        rosout!(node, LogLevel::Warn, "{input_topic_name}: sample rejected ({rejected} so far): {reason}");
+                    }
+                }
+                if let Some(live) = &live {
+                    if let Ok(mut l) = live.lock() {
+                        for p in &out {
+                            match p {
+                                Published::Derivatives(d) => {
+                                    l.latest_jerk = d.jerk.first().copied();
+                                    l.latest_snap = d.snap.first().copied();
+                                }
+                                Published::Energies(e) => l.latest_e1 = Some(e.first_order),
+                                Published::Torques(t) => {
+                                    l.latest_q_dot = t.effort_first_derivative.first().copied();
+                                }
+                                _ => {}
+                            }
+                        }
+                    }
+                }
+                for p in out.drain(..) {
+                    outputs.publish(p, recorder.as_ref());
+                }
+                if let Some(live) = &live {
+                    if let Ok(mut l) = live.lock() {
+                        l.received = received;
+                        l.rejected = rejected;
+                        l.latest_latency_us = Some(started.elapsed().as_secs_f64() * 1e6);
+                    }
+                }
+            }
+            req = evaluate_stream.next() => {
+                if let Some(Ok((id, req))) = req {
+                    ensure_core(&mut core, &mut said_spline_only, &node, &model_text)?;
+                    if let Some(c) = core.as_ref() {
+                        let resp = c.evaluate(&req);
+                        if let Err(e) = evaluate.send_response(id, resp) {
+                            rosout!(node, LogLevel::Warn, "~/evaluate: reply failed: {e:?}");
+                        }
+                    }
+                }
+            }
+            req = get_segments_stream.next() => {
+                if let Some(Ok((id, req))) = req {
+                    ensure_core(&mut core, &mut said_spline_only, &node, &model_text)?;
+                    if let Some(c) = core.as_ref() {
+                        let resp = c.get_segments(&req);
+                        if let Err(e) = get_segments.send_response(id, resp) {
+                            rosout!(node, LogLevel::Warn, "~/get_segments: reply failed: {e:?}");
+                        }
+                    }
+                }
+            }
+            req = reset_stream.next() => {
+                if let Some(Ok((id, req))) = req {
+                    ensure_core(&mut core, &mut said_spline_only, &node, &model_text)?;
+                    if let Some(c) = core.as_mut() {
+                        let resp = c.reset(&req);
+                        rosout!(node, LogLevel::Info, "~/reset: {}", if resp.success { "done" } else { resp.message.as_str() });
+                        if let Err(e) = reset.send_response(id, resp) {
+                            rosout!(node, LogLevel::Warn, "~/reset: reply failed: {e:?}");
+                        }
+                    }
+                }
+            }
+            req = p_list_stream.next() => {
+                if let Some(Ok((id, req))) = req {
+                    let _ = p_list.send_response(id, parameters.handle_list(&req));
+                }
+            }
+            req = p_get_stream.next() => {
+                if let Some(Ok((id, req))) = req {
+                    let _ = p_get.send_response(id, parameters.handle_get(&req));
+                }
+            }
+            req = p_types_stream.next() => {
+                if let Some(Ok((id, req))) = req {
+                    let _ = p_types.send_response(id, parameters.handle_get_types(&req));
+                }
+            }
+            req = p_describe_stream.next() => {
+                if let Some(Ok((id, req))) = req {
+                    let _ = p_describe.send_response(id, parameters.handle_describe(&req));
+                }
+            }
+            req = p_set_stream.next() => {
+                if let Some(Ok((id, req))) = req {
+                    let (resp, changes) = parameters.handle_set(req);
+                    apply_changes(&node, &changes, &mut pending_max_gap);
+                    if let (Some(gap), Some(c)) = (pending_max_gap, core.as_mut()) {
+                        pending_max_gap = None;
+                        if let Err(e) = c.set_max_gap(gap) {
+                            rosout!(node, LogLevel::Warn, "input.max_gap: {e}");
+                        }
+                    }
+                    let _ = p_set.send_response(id, resp);
+                }
+            }
+            req = p_set_atomic_stream.next() => {
+                if let Some(Ok((id, req))) = req {
+                    let (result, changes) = parameters.handle_set_atomically(req);
+                    apply_changes(&node, &changes, &mut pending_max_gap);
+                    if let (Some(gap), Some(c)) = (pending_max_gap, core.as_mut()) {
+                        pending_max_gap = None;
+                        if let Err(e) = c.set_max_gap(gap) {
+                            rosout!(node, LogLevel::Warn, "input.max_gap: {e}");
+                        }
+                    }
+                    let _ = p_set_atomic.send_response(id, rcl::SetParametersAtomicallyResponse { result });
+                }
+            }
+            description = next_opt(&mut description_stream) => {
+                if let Some(Ok((msg, _))) = description {
+                    if core.is_none() {
+                        model_text = Some((topics::ROBOT_DESCRIPTION.to_owned(), msg.data));
+                        core = Some(build_core(model_text.as_ref(), &config)?);
+                        rosout!(node, LogLevel::Info, "robot model from {}", topics::ROBOT_DESCRIPTION);
+                    } else if model_text.is_none() {
+                        rosout!(node, LogLevel::Warn, "{} arrived after the first sample: ignored (spline-only for this run)", topics::ROBOT_DESCRIPTION);
+                    }
+                    // Nothing more to learn from this topic.
+                    description_stream = None;
+                }
+            }
+            _ = diagnostics_timer.tick() => {
+                let elapsed = last_report.elapsed().as_secs_f64();
+                let rate = if elapsed > 0.0 { (received - received_at_last_report) as f64 / elapsed } else { 0.0 };
+                received_at_last_report = received;
+                last_report = Instant::now();
+                let (p50, p99) = timing.percentiles_us();
+                let mut status = Vec::with_capacity(2);
+                if let Some(c) = core.as_ref() {
+                    status.push(c.diagnostic_status());
+                }
+                let mut values = vec![
+                    kv("input_topic", &input_topic_name),
+                    kv("input_rate_hz", format!("{rate:.1}")),
+                    kv("received", received),
+                    kv("rejected", rejected),
+                    kv("processing_p50_us", format!("{p50:.1}")),
+                    kv("processing_p99_us", format!("{p99:.1}")),
+                    kv("published", outputs.count),
+                    kv("publish_errors", outputs.errors),
+                    kv("model", if core.is_none() { "pending".to_owned() } else if model_text.is_some() { "loaded".to_owned() } else { "spline-only".to_owned() }),
+                ];
+                match &recorder {
+                    Some(rec) => {
+                        let s = rec.stats();
+                        values.push(kv("recording", rec.path().display()));
+                        values.push(kv("recorded", s.written.load(std::sync::atomic::Ordering::Relaxed)));
+                        values.push(kv("recording_dropped", s.dropped.load(std::sync::atomic::Ordering::Relaxed)));
+                    }
+                    None => values.push(kv("recording", "off")),
+                }
+                status.push(DiagnosticStatus {
+                    level: 0,
+                    name: format!("hodyn: node {}", resolver.node_fqn()),
+                    message: if received == 0 { "waiting for samples".into() } else { "running".into() },
+                    hardware_id: String::new(),
+                    values,
+                });
+                let now = node.time_now().to_nanos();
+                let array = DiagnosticArray {
+                    header: Header { stamp: Time::from_nanos(now), frame_id: String::new() },
+                    status,
+                };
+                // Wall-clock status: published, not recorded (replays cannot reproduce it).
+                outputs.publish(Published::Diagnostics(array), None);
+                if let Some(live) = &live {
+                    if let Ok(mut l) = live.lock() {
+                        l.input_rate_hz = rate;
+                        l.processing_p50_us = p50;
+                        l.processing_p99_us = p99;
+                        l.spline_only = core.as_ref().map(|_| model_text.is_none());
+                        if let Some(rec) = &recorder {
+                            l.recorded = rec.stats().written.load(std::sync::atomic::Ordering::Relaxed);
+                        }
+                    }
+                }
+            }
+        }
+    }
+
+    // Finish: pending outputs, then the file.
+    if let Some(c) = core.as_mut() {
+        out.clear();
+        c.finish(&mut out);
+        for p in out.drain(..) {
+            outputs.publish(p, recorder.as_ref());
+        }
+    }
+    let recording = match recorder {
+        Some(rec) => Some(rec.finish()?),
+        None => None,
+    };
+    let (p50, p99) = timing.percentiles_us();
+    drop(input_stream);
+    node.stop_spinner();
+    spinner_task.abort();
+    Ok(RunSummary {
+        received,
+        rejected,
+        published: outputs.count,
+        publish_errors: outputs.errors,
+        recording,
+        processing_p50_us: p50,
+        processing_p99_us: p99,
+    })
+}
+
+fn apply_changes(node: &Node, changes: &[Change], pending_max_gap: &mut Option<f64>) {
+    for change in changes {
+        match (change.name.as_str(), &change.value) {
+            ("use_sim_time", ParameterValue::Bool(b)) => {
+                if let Err(e) =
+                    node.set_parameter("use_sim_time", ros2_client::ParameterValue::Boolean(*b))
+                {
+                    rosout!(*node, LogLevel::Warn, "use_sim_time: {e}");
+                }
+            }
+            ("input.max_gap", ParameterValue::Double(v)) => *pending_max_gap = Some(*v),
+            _ => {}
+        }
+        rosout!(
+            *node,
+            LogLevel::Info,
+            "parameter {} := {}",
+            change.name,
+            change.value
+        );
+    }
+}
+
+/// The CDR size of a message (benchmarks compare equal payload sizes).
+pub fn cdr_len<T: RosMessage>(msg: &T) -> usize {
+    msgs::encode_cdr(msg).map(|v| v.len()).unwrap_or(0)
+}
