@@ -82,7 +82,7 @@ pub trait Core: Send {
 
 /// Builds the core once the configuration and the robot model (if any) are known.
 pub type CoreFactory =
-    Box<dyn Fn(&HodynConfig, Option<Model>) -> Result<Box<dyn Core>, String> + Send>;
+    Box<dyn Fn(&HodynConfig, Option<Model>) -> Result<Box<dyn Core>, String> + Send + Sync>;
 
 /// Why the node could not start or stopped with an error.
 #[derive(Debug, thiserror::Error)]
