@@ -20,11 +20,21 @@ enum Command {
     Dynamics(cli::dynamics::DynamicsArgs),
     /// Salvage a truncated recording: every complete message into a complete MCAP file.
     Recover(cli::recover::RecoverArgs),
+    /// The live ROS 2 node (topics, services, parameters; --ros-args conventions).
+    Serve(cli::serve::ServeArgs),
 }
 
 fn main() -> ExitCode {
     tracing_subscriber::fmt()
-        .with_env_filter(tracing_subscriber::EnvFilter::from_default_env())
+        // Without RUST_LOG: errors, the live node's own log lines (ros2-client's rosout target),
+        // and not RustDDS's spurious leave_multicast_group errors at shutdown.
+        .with_env_filter(
+            tracing_subscriber::EnvFilter::try_from_default_env().unwrap_or_else(|_| {
+                tracing_subscriber::EnvFilter::new(
+                    "error,ros2_client::rosout=info,rustdds::network::udp_listener=off",
+                )
+            }),
+        )
         .with_writer(std::io::stderr)
         .init();
     let cli = Cli::parse();
@@ -32,6 +42,7 @@ fn main() -> ExitCode {
         Command::Fit(args) => cli::fit::run(&args),
         Command::Dynamics(args) => cli::dynamics::run(args),
         Command::Recover(args) => cli::recover::run(&args),
+        Command::Serve(args) => cli::serve::run(args),
     };
     match result {
         Ok(code) => code,

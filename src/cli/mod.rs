@@ -4,3 +4,4 @@
 pub mod fit;
 pub mod dynamics;
 pub mod recover;
+pub mod serve;

@@ -171,7 +171,11 @@ impl NameResolver {
 
     /// `/ns/node`.
     pub fn node_fqn(&self) -> String {
-        format!("{}/{}", self.namespace.trim_end_matches('/'), self.node_name)
+        format!(
+            "{}/{}",
+            self.namespace.trim_end_matches('/'),
+            self.node_name
+        )
     }
 
     fn expand(&self, name: &str) -> String {

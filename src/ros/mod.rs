@@ -4,5 +4,6 @@
 pub mod dds;
 pub mod node;
 pub mod params;
+pub mod pipeline_core;
 pub mod recorder;
 pub mod ros_args;

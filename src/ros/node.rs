@@ -50,16 +50,8 @@ pub mod topics {
     pub const ROBOT_DESCRIPTION: &str = "/robot_description";
 }
 
-/// One output message of the core.
-#[derive(Clone, Debug, PartialEq)]
-pub enum Published {
-    Derivatives(JointHigherDerivatives),
-    Energies(AccelerationEnergies),
-    Torques(HigherOrderTorques),
-    JointState(JointState),
-    Segments(SegmentArray),
-    Diagnostics(DiagnosticArray),
-}
+/// One output message of the core (the pipeline's output type).
+pub use crate::pipeline::Output as Published;
 
 /// The processing core as the node uses it (the pipeline in the binary; a stand-in in tests).
 pub trait Core: Send {
@@ -206,33 +198,11 @@ struct Outputs {
     count: u64,
 }
 
-fn published_index(p: &Published) -> usize {
-    match p {
-        Published::Derivatives(_) => 0,
-        Published::Energies(_) => 1,
-        Published::Torques(_) => 2,
-        Published::JointState(_) => 3,
-        Published::Segments(_) => 4,
-        Published::Diagnostics(_) => 5,
-    }
-}
-
-fn stamp_of(p: &Published) -> &Time {
-    match p {
-        Published::Derivatives(m) => &m.header.stamp,
-        Published::Energies(m) => &m.header.stamp,
-        Published::Torques(m) => &m.header.stamp,
-        Published::JointState(m) => &m.header.stamp,
-        Published::Segments(m) => &m.header.stamp,
-        Published::Diagnostics(m) => &m.header.stamp,
-    }
-}
-
 impl Outputs {
     fn publish(&mut self, p: Published, recorder: Option<&Recorder>) {
         if let Some(rec) = recorder {
-            let topic = &self.names[published_index(&p)];
-            let stamp = stamp_of(&p).as_nanos().max(0) as u64;
+            let topic = &self.names[p.kind()];
+            let stamp = p.stamp_ns().max(0) as u64;
             match &p {
                 Published::Derivatives(m) => rec.record(topic, m, stamp),
                 Published::Energies(m) => rec.record(topic, m, stamp),
@@ -319,7 +289,7 @@ pub async fn run(
         &options.config_files,
         &options.extra_parameters,
     )?;
-    let (mut parameters, config) = ParameterSet::new(&values)?;
+    let (mut parameters, mut config) = ParameterSet::new(&values)?;
     let mapping_parameter = match parameters.get("services.mapping") {
         Some(ParameterValue::String(s)) => s.clone(),
         _ => "auto".into(),
@@ -387,15 +357,7 @@ pub async fn run(
         joint_state: out!(topics::JOINT_STATE, JointState),
         segments: out!(topics::SEGMENTS, SegmentArray),
         diagnostics: out!(topics::DIAGNOSTICS, DiagnosticArray),
-        names: [
-            topics::DERIVATIVES,
-            topics::ENERGIES,
-            topics::TORQUES,
-            topics::JOINT_STATE,
-            topics::SEGMENTS,
-            topics::DIAGNOSTICS,
-        ]
-        .map(|n| resolver.resolve(n)),
+        names: Published::TOPICS.map(|n| resolver.resolve(n)),
         errors: 0,
         count: 0,
     };
@@ -590,13 +552,13 @@ pub async fn run(
     let mut received_at_last_report: u64 = 0;
     let mut last_report = Instant::now();
     let mut said_spline_only = false;
-    let mut pending_max_gap: Option<f64> = None;
     let live = options.live.clone();
 
     let ensure_core = |core: &mut Option<Box<dyn Core>>,
                        said: &mut bool,
                        node: &Node,
-                       model_text: &Option<(String, String)>|
+                       model_text: &Option<(String, String)>,
+                       config: &HodynConfig|
      -> Result<(), NodeError> {
         if core.is_none() {
             if model_text.is_none() && !*said {
@@ -609,7 +571,7 @@ pub async fn run(
                     topics::ROBOT_DESCRIPTION
                 );
             }
-            *core = Some(build_core(model_text.as_ref(), &config)?);
+            *core = Some(build_core(model_text.as_ref(), config)?);
         }
         Ok(())
     };
@@ -636,13 +598,8 @@ pub async fn run(
                 };
                 let started = Instant::now();
                 received += 1;
-                ensure_core(&mut core, &mut said_spline_only, &node, &model_text)?;
+                ensure_core(&mut core, &mut said_spline_only, &node, &model_text, &config)?;
                 let Some(c) = core.as_mut() else { continue };
-                if let Some(gap) = pending_max_gap.take() {
-                    if let Err(e) = c.set_max_gap(gap) {
-                        rosout!(node, LogLevel::Warn, "input.max_gap: {e}");
-                    }
-                }
                 if let Some(rec) = &recorder {
                     let stamp = msg.header.stamp.as_nanos().max(0) as u64;
                     rec.record(&input_topic_name, &msg, stamp);
@@ -687,7 +644,7 @@ pub async fn run(
             }
             req = evaluate_stream.next() => {
                 if let Some(Ok((id, req))) = req {
-                    ensure_core(&mut core, &mut said_spline_only, &node, &model_text)?;
+                    ensure_core(&mut core, &mut said_spline_only, &node, &model_text, &config)?;
                     if let Some(c) = core.as_ref() {
                         let resp = c.evaluate(&req);
                         if let Err(e) = evaluate.send_response(id, resp) {
@@ -698,7 +655,7 @@ pub async fn run(
             }
             req = get_segments_stream.next() => {
                 if let Some(Ok((id, req))) = req {
-                    ensure_core(&mut core, &mut said_spline_only, &node, &model_text)?;
+                    ensure_core(&mut core, &mut said_spline_only, &node, &model_text, &config)?;
                     if let Some(c) = core.as_ref() {
                         let resp = c.get_segments(&req);
                         if let Err(e) = get_segments.send_response(id, resp) {
@@ -709,7 +666,7 @@ pub async fn run(
             }
             req = reset_stream.next() => {
                 if let Some(Ok((id, req))) = req {
-                    ensure_core(&mut core, &mut said_spline_only, &node, &model_text)?;
+                    ensure_core(&mut core, &mut said_spline_only, &node, &model_text, &config)?;
                     if let Some(c) = core.as_mut() {
                         let resp = c.reset(&req);
                         rosout!(node, LogLevel::Info, "~/reset: {}", if resp.success { "done" } else { resp.message.as_str() });
@@ -741,12 +698,14 @@ pub async fn run(
             }
             req = p_set_stream.next() => {
                 if let Some(Ok((id, req))) = req {
-                    let (resp, changes) = parameters.handle_set(req);
-                    apply_changes(&node, &changes, &mut pending_max_gap);
-                    if let (Some(gap), Some(c)) = (pending_max_gap, core.as_mut()) {
-                        pending_max_gap = None;
-                        if let Err(e) = c.set_max_gap(gap) {
-                            rosout!(node, LogLevel::Warn, "input.max_gap: {e}");
+                    let (mut resp, changes) = parameters.handle_set(req);
+                    for change in &changes {
+                        if let Err(reason) = apply_change(&node, change, &mut config, core.as_deref_mut()) {
+                            parameters.restore(&change.name, change.old.clone());
+                            if let Some(r) = resp.results.get_mut(change.index) {
+                                r.successful = false;
+                                r.reason = reason;
+                            }
                         }
                     }
                     let _ = p_set.send_response(id, resp);
@@ -754,13 +713,21 @@ pub async fn run(
             }
             req = p_set_atomic_stream.next() => {
                 if let Some(Ok((id, req))) = req {
-                    let (result, changes) = parameters.handle_set_atomically(req);
-                    apply_changes(&node, &changes, &mut pending_max_gap);
-                    if let (Some(gap), Some(c)) = (pending_max_gap, core.as_mut()) {
-                        pending_max_gap = None;
-                        if let Err(e) = c.set_max_gap(gap) {
-                            rosout!(node, LogLevel::Warn, "input.max_gap: {e}");
+                    let (mut result, changes) = parameters.handle_set_atomically(req);
+                    let mut failed = None;
+                    for change in &changes {
+                        if let Err(reason) = apply_change(&node, change, &mut config, core.as_deref_mut()) {
+                            failed = Some(reason);
+                            break;
                         }
+                    }
+                    if let Some(reason) = failed {
+                        for change in &changes {
+                            parameters.restore(&change.name, change.old.clone());
+                            let _ = apply_change(&node, &Change { value: change.old.clone(), ..change.clone() }, &mut config, core.as_deref_mut());
+                        }
+                        result.successful = false;
+                        result.reason = reason;
                     }
                     let _ = p_set_atomic.send_response(id, rcl::SetParametersAtomicallyResponse { result });
                 }
@@ -850,9 +817,23 @@ pub async fn run(
         None => None,
     };
     let (p50, p99) = timing.percentiles_us();
-    drop(input_stream);
-    node.stop_spinner();
-    spinner_task.abort();
+    // Dropping the node tells its spinner to stop (calling stop_spinner as well would make the
+    // drop's second stop signal fail with an error log).
+    drop((
+        input_stream,
+        evaluate_stream,
+        get_segments_stream,
+        reset_stream,
+        p_list_stream,
+        p_get_stream,
+        p_types_stream,
+        p_set_stream,
+        p_set_atomic_stream,
+        p_describe_stream,
+        description_stream,
+    ));
+    drop(node);
+    let _ = tokio::time::timeout(Duration::from_millis(500), spinner_task).await;
     Ok(RunSummary {
         received,
         rejected,
@@ -864,27 +845,32 @@ pub async fn run(
     })
 }
 
-fn apply_changes(node: &Node, changes: &[Change], pending_max_gap: &mut Option<f64>) {
-    for change in changes {
-        match (change.name.as_str(), &change.value) {
-            ("use_sim_time", ParameterValue::Bool(b)) => {
-                if let Err(e) =
-                    node.set_parameter("use_sim_time", ros2_client::ParameterValue::Boolean(*b))
-                {
-                    rosout!(*node, LogLevel::Warn, "use_sim_time: {e}");
-                }
-            }
-            ("input.max_gap", ParameterValue::Double(v)) => *pending_max_gap = Some(*v),
-            _ => {}
-        }
-        rosout!(
-            *node,
-            LogLevel::Info,
-            "parameter {} := {}",
-            change.name,
-            change.value
-        );
+/// Applies an accepted parameter change to the node, the configuration of a core not built
+/// yet, or the running core; the error is the reason given to the caller.
+fn apply_change(
+    node: &Node,
+    change: &Change,
+    config: &mut HodynConfig,
+    core: Option<&mut (dyn Core + 'static)>,
+) -> Result<(), String> {
+    match (change.name.as_str(), &change.value) {
+        ("use_sim_time", ParameterValue::Bool(b)) => node
+            .set_parameter("use_sim_time", ros2_client::ParameterValue::Boolean(*b))
+            .map_err(|e| format!("use_sim_time: {e}"))?,
+        ("input.max_gap", ParameterValue::Double(v)) => match core {
+            Some(core) => core.set_max_gap(*v)?,
+            None => config.input_max_gap_s = *v,
+        },
+        (name, _) => return Err(format!("parameter `{name}` cannot be changed at run time")),
     }
+    rosout!(
+        *node,
+        LogLevel::Info,
+        "parameter {} := {}",
+        change.name,
+        change.value
+    );
+    Ok(())
 }
 
 /// The CDR size of a message (benchmarks compare equal payload sizes).

@@ -60,8 +60,12 @@ pub struct ParameterSet {
 /// A parameter change the node must act on.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Change {
+    /// Position of the parameter in the request.
+    pub index: usize,
     pub name: String,
     pub value: ParameterValue,
+    /// The value before, to restore if the node cannot apply the change.
+    pub old: ParameterValue,
 }
 
 impl ParameterSet {
@@ -194,9 +198,18 @@ impl ParameterSet {
             return Err(reason);
         }
         Ok(Some(Change {
+            index: 0,
             name: name.to_owned(),
             value,
+            old,
         }))
+    }
+
+    /// Puts back a value the node could not apply.
+    pub fn restore(&mut self, name: &str, value: ParameterValue) {
+        if let Some(e) = self.entries.get_mut(name) {
+            e.value = value;
+        }
     }
 
     pub fn handle_list(&self, req: &ListParametersRequest) -> ListParametersResponse {
@@ -288,7 +301,7 @@ impl ParameterSet {
     ) -> (SetParametersResponse, Vec<Change>) {
         let mut results = Vec::new();
         let mut changes = Vec::new();
-        for p in req.parameter {
+        for (index, p) in req.parameter.into_iter().enumerate() {
             let outcome = match from_raw(&p.value) {
                 None => Err(format!(
                     "parameter `{}`: deleting or byte arrays are not supported",
@@ -298,7 +311,7 @@ impl ParameterSet {
             };
             results.push(match outcome {
                 Ok(change) => {
-                    changes.extend(change);
+                    changes.extend(change.map(|c| Change { index, ..c }));
                     raw::SetParametersResult {
                         successful: true,
                         reason: String::new(),
