@@ -22,6 +22,8 @@ enum Command {
     Recover(cli::recover::RecoverArgs),
     /// The live ROS 2 node (topics, services, parameters; --ros-args conventions).
     Serve(cli::serve::ServeArgs),
+    /// The node plus a simulated sensor on loopback, with a live status line and a recording.
+    Demo(cli::demo::DemoArgs),
 }
 
 fn main() -> ExitCode {
@@ -43,6 +45,7 @@ fn main() -> ExitCode {
         Command::Dynamics(args) => cli::dynamics::run(args),
         Command::Recover(args) => cli::recover::run(&args),
         Command::Serve(args) => cli::serve::run(args),
+        Command::Demo(args) => cli::demo::run(args),
     };
     match result {
         Ok(code) => code,

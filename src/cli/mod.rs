@@ -1,7 +1,8 @@
 //! Subcommand implementations of the `hodyn` binary. Each returns `anyhow::Result<ExitCode>`;
 //! `main` prints an error once, on one line, and exits with status 2.
 
-pub mod fit;
+pub mod demo;
 pub mod dynamics;
+pub mod fit;
 pub mod recover;
 pub mod serve;

@@ -125,6 +125,9 @@ pub struct LiveStatus {
     pub latest_snap: Option<f64>,
     pub latest_e1: Option<f64>,
     pub latest_q_dot: Option<f64>,
+    /// Largest |jerk| and |snap| of the first joint so far.
+    pub peak_jerk: f64,
+    pub peak_snap: f64,
     /// Receive → all outputs published, last sample (µs).
     pub latest_latency_us: Option<f64>,
     pub processing_p50_us: f64,
@@ -621,6 +624,8 @@ pub async fn run(
                                 Published::Derivatives(d) => {
                                     l.latest_jerk = d.jerk.first().copied();
                                     l.latest_snap = d.snap.first().copied();
+                                    l.peak_jerk = l.peak_jerk.max(l.latest_jerk.unwrap_or(0.0).abs());
+                                    l.peak_snap = l.peak_snap.max(l.latest_snap.unwrap_or(0.0).abs());
                                 }
                                 Published::Energies(e) => l.latest_e1 = Some(e.first_order),
                                 Published::Torques(t) => {

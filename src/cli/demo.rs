@@ -1,0 +1,283 @@
+//! `hodyn demo [--seconds N] [--robot fanuc|two-tr]`: the live node plus a simulated sensor
+//! (its own DDS participant) publishing a synthetic motion at real time, both on loopback only,
+//! with a one-line live status, a recording and a closing summary. Needs no ROS installation.
+
+use std::io::{IsTerminal, Write};
+use std::path::PathBuf;
+use std::process::ExitCode;
+use std::sync::{Arc, Mutex};
+use std::time::{Duration, Instant};
+
+use anyhow::Context as _;
+use hodyn::config::ParameterValue;
+use hodyn::msgs::builtin_interfaces::msg::Time;
+use hodyn::msgs::hodyn_msgs::msg::JointAccelerations;
+use hodyn::msgs::std_msgs::msg::Header;
+use hodyn::ros::dds::{self, DdsEnvironment, DiscoveryRange};
+use hodyn::ros::node::{self, LiveStatus, NodeOptionsHodyn};
+use hodyn::ros::ros_args::RosArgs;
+use hodyn::synth::{self, Scenario};
+use ros2_client::{Name, NodeName, NodeOptions};
+
+const FANUC_URDF: &str = include_str!("../../robots/fanuc_arm.urdf");
+const TWO_TR_URDF: &str = include_str!("../../robots/two_tr.urdf");
+
+/// Which simulated robot.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+pub enum DemoRobot {
+    /// The Fanuc arm turning one joint 0 → π in 1.7 s, sampled at 30 Hz (the seed experiment).
+    Fanuc,
+    /// The 2TR robot (two prismatic joints and a revolute one), 50 Hz.
+    TwoTr,
+}
+
+/// Arguments of `hodyn demo`.
+#[derive(clap::Args, Debug)]
+pub struct DemoArgs {
+    /// How long to run (wall clock).
+    #[arg(long, default_value_t = 10.0, value_name = "N")]
+    pub seconds: f64,
+    /// The simulated robot.
+    #[arg(long, value_enum, default_value_t = DemoRobot::Fanuc)]
+    pub robot: DemoRobot,
+    /// Where to record inputs and outputs.
+    #[arg(long, default_value = "demo.mcap", value_name = "FILE.mcap")]
+    pub record: PathBuf,
+}
+
+/// The DDS domain: ROS_DOMAIN_ID if set, else a private one (so the demo does not meet a robot
+/// on domain 0), always with loopback-only discovery.
+fn demo_dds() -> anyhow::Result<DdsEnvironment> {
+    let from_env = DdsEnvironment::from_env()?;
+    let domain_id = match std::env::var("ROS_DOMAIN_ID") {
+        Ok(v) if !v.trim().is_empty() => from_env.domain_id,
+        _ => 150 + (std::process::id() % 80) as u16,
+    };
+    Ok(DdsEnvironment {
+        domain_id,
+        discovery: DiscoveryRange::Localhost,
+    })
+}
+
+fn format_opt(value: Option<f64>, unit: &str) -> String {
+    match value {
+        Some(v) => format!("{v:>9.3} {unit}"),
+        None => format!("{:>9} {unit}", "—"),
+    }
+}
+
+fn status_line(s: &LiveStatus) -> String {
+    format!(
+        "in {:>5.1} Hz | jerk {} | snap {} | E1 {} | Q' {} | node latency {:>6.1} µs (p99 {:>6.1})",
+        s.input_rate_hz,
+        format_opt(s.latest_jerk, "rad/s³"),
+        format_opt(s.latest_snap, "rad/s⁴"),
+        format_opt(s.latest_e1, "W"),
+        format_opt(s.latest_q_dot, "N·m/s"),
+        s.latest_latency_us.unwrap_or(0.0),
+        s.processing_p99_us,
+    )
+}
+
+pub fn run(args: DemoArgs) -> anyhow::Result<ExitCode> {
+    if !(args.seconds > 0.0 && args.seconds.is_finite()) {
+        anyhow::bail!("--seconds {}: must be a positive number", args.seconds);
+    }
+    let dds = demo_dds()?;
+    let (scenario, urdf, joint_names) = match args.robot {
+        // The Fanuc model's joint is `j3`; the scenario's single joint is that one.
+        DemoRobot::Fanuc => (Scenario::FanucRotation, FANUC_URDF, vec!["j3".to_owned()]),
+        DemoRobot::TwoTr => (Scenario::TwoTr, TWO_TR_URDF, Scenario::TwoTr.joint_names()),
+    };
+    let synthesis = scenario.generate();
+    // One loop of the motion without its last sample (equal to the first: rest).
+    let cycle: Vec<Vec<f64>> = synthesis.samples[..synthesis.samples.len() - 1]
+        .iter()
+        .map(|s| s.acceleration.clone())
+        .collect();
+    let period_ns = synthesis.samples[1].stamp_ns - synthesis.samples[0].stamp_ns;
+    let period_s = match scenario {
+        Scenario::TwoTr => 0.02,
+        _ => synth::FANUC_DURATION_S / synth::FANUC_INTERVALS as f64,
+    };
+    let _ = period_ns;
+
+    let live = Arc::new(Mutex::new(LiveStatus::default()));
+    let runtime = tokio::runtime::Builder::new_multi_thread()
+        .worker_threads(2)
+        .enable_all()
+        .build()
+        .context("starting the async runtime")?;
+    let record = args.record.clone();
+    let seconds = args.seconds;
+    println!(
+        "hodyn demo: node /hodyn + simulated {} sensor at {:.0} Hz on loopback, ROS_DOMAIN_ID={}, \
+         {seconds} s, recording {}",
+        match args.robot {
+            DemoRobot::Fanuc => "Fanuc (fanuc-rotation)",
+            DemoRobot::TwoTr => "2TR",
+        },
+        1.0 / period_s,
+        dds.domain_id,
+        record.display()
+    );
+    let result: anyhow::Result<(node::RunSummary, u64)> = runtime.block_on(async {
+        let (stop_node_tx, stop_node_rx) = tokio::sync::oneshot::channel::<()>();
+        let node_task = tokio::spawn(node::run(
+            NodeOptionsHodyn {
+                ros_args: RosArgs::default(),
+                config_files: Vec::new(),
+                dds,
+                live: Some(Arc::clone(&live)),
+                extra_parameters: vec![
+                    (
+                        "robot_description".to_owned(),
+                        ParameterValue::String(urdf.to_owned()),
+                    ),
+                    (
+                        "record.path".to_owned(),
+                        ParameterValue::String(record.display().to_string()),
+                    ),
+                ],
+            },
+            hodyn::ros::pipeline_core::factory(),
+            Box::pin(async move {
+                let _ = stop_node_rx.await;
+            }),
+        ));
+
+        // The simulated sensor: its own participant and node.
+        let context = dds.new_context()?;
+        let mut sensor = context
+            .new_node(
+                NodeName::new("/", "hodyn_demo_sensor").map_err(|e| anyhow::anyhow!("{e:?}"))?,
+                NodeOptions::new().enable_rosout(false),
+            )
+            .map_err(|e| anyhow::anyhow!("creating the sensor node: {e:?}"))?;
+        let spinner = sensor
+            .spinner()
+            .map_err(|e| anyhow::anyhow!("sensor spinner: {e:?}"))?;
+        let sensor_spinner = tokio::spawn(spinner.spin());
+        let qos = dds::sensor_data_qos();
+        let topic = sensor
+            .create_topic(
+                &Name::parse("/joint_accelerations").map_err(|e| anyhow::anyhow!("{e:?}"))?,
+                dds::message_type_name::<JointAccelerations>(),
+                &qos,
+            )
+            .map_err(|e| anyhow::anyhow!("sensor topic: {e:?}"))?;
+        let publisher = sensor
+            .create_publisher::<JointAccelerations>(&topic, Some(qos))
+            .map_err(|e| anyhow::anyhow!("sensor publisher: {e:?}"))?;
+        // Start once the node listens (bounded wait), so the run begins with the motion's start.
+        let _ = tokio::time::timeout(
+            Duration::from_secs(5),
+            publisher.wait_for_subscription(&sensor),
+        )
+        .await;
+
+        let terminal = std::io::stdout().is_terminal();
+        let started = Instant::now();
+        let mut ticker = tokio::time::interval(Duration::from_secs_f64(period_s));
+        ticker.set_missed_tick_behavior(tokio::time::MissedTickBehavior::Burst);
+        let mut last_status = Instant::now();
+        let status_every = if terminal {
+            Duration::from_millis(250)
+        } else {
+            Duration::from_secs(1)
+        };
+        let mut sent: u64 = 0;
+        let interrupted = serve_signal();
+        tokio::pin!(interrupted);
+        while started.elapsed().as_secs_f64() < seconds {
+            tokio::select! {
+                _ = &mut interrupted => break,
+                _ = ticker.tick() => {}
+            }
+            let k = sent as usize;
+            let stamp_ns = synth::START_STAMP_NS + (sent as f64 * period_s * 1e9).round() as i64;
+            let msg = JointAccelerations {
+                header: Header {
+                    stamp: Time::from_nanos(stamp_ns),
+                    frame_id: String::new(),
+                },
+                name: joint_names.clone(),
+                acceleration: cycle[k % cycle.len()].clone(),
+            };
+            if publisher.publish(msg).is_ok() {
+                sent += 1;
+            }
+            if last_status.elapsed() >= status_every {
+                last_status = Instant::now();
+                let line = live.lock().map(|s| status_line(&s)).unwrap_or_default();
+                if terminal {
+                    print!("\r\x1b[2K{line}");
+                } else {
+                    println!("{line}");
+                }
+                let _ = std::io::stdout().flush();
+            }
+        }
+        if terminal {
+            println!();
+        }
+        // Let the last samples arrive, then stop the node (it finishes the recording).
+        tokio::time::sleep(Duration::from_millis(200)).await;
+        drop(publisher);
+        drop(sensor);
+        let _ = tokio::time::timeout(Duration::from_millis(500), sensor_spinner).await;
+        let _ = stop_node_tx.send(());
+        let summary = tokio::time::timeout(Duration::from_secs(10), node_task)
+            .await
+            .context("the node did not stop within 10 s")?
+            .context("the node task failed")??;
+        Ok((summary, sent))
+    });
+    let (summary, sent) = result?;
+    runtime.shutdown_timeout(Duration::from_millis(500));
+    let status = live.lock().map(|s| s.clone()).unwrap_or_default();
+    println!("hodyn demo: summary");
+    println!(
+        "  samples: {sent} published by the sensor, {} received by the node, {} rejected",
+        summary.received, summary.rejected
+    );
+    println!(
+        "  outputs: {} messages published; processing per sample p50 {:.1} µs, p99 {:.1} µs",
+        summary.published, summary.processing_p50_us, summary.processing_p99_us
+    );
+    println!(
+        "  peak |jerk| {:.3} rad/s³, peak |snap| {:.3} rad/s⁴ (fanuc-rotation's exact peaks: \
+         jerk {:.3}, snap {:.3})",
+        status.peak_jerk,
+        status.peak_snap,
+        peak_of(scenario, 3),
+        peak_of(scenario, 4)
+    );
+    if let Some(r) = &summary.recording {
+        println!(
+            "  recording: {} messages in {} ({} dropped); replay it with \
+             `hodyn replay {} --out replay.mcap --expect {}`",
+            r.written,
+            r.path.display(),
+            r.dropped,
+            r.path.display(),
+            r.path.display()
+        );
+    }
+    Ok(ExitCode::SUCCESS)
+}
+
+/// The largest |derivative `order`| of the scenario's first joint over one motion (dense scan).
+fn peak_of(scenario: Scenario, order: usize) -> f64 {
+    let duration = match scenario {
+        Scenario::TwoTr => 2.0,
+        _ => synth::FANUC_DURATION_S,
+    };
+    (0..=10_000)
+        .map(|i| scenario.motion(duration * i as f64 / 10_000.0)[0][order].abs())
+        .fold(0.0, f64::max)
+}
+
+async fn serve_signal() {
+    super::serve::termination_signal().await;
+}
