@@ -24,6 +24,10 @@ enum Command {
     Serve(cli::serve::ServeArgs),
     /// The node plus a simulated sensor on loopback, with a live status line and a recording.
     Demo(cli::demo::DemoArgs),
+    /// Run the pipeline over a recording: inputs and outputs into a new MCAP, optionally compared.
+    Replay(cli::replay::ReplayArgs),
+    /// Write a synthetic JointAccelerations recording (fanuc-rotation, fanuc-sudden-stop, two-tr, noisy).
+    Synth(cli::synth::SynthArgs),
 }
 
 fn main() -> ExitCode {
@@ -46,6 +50,8 @@ fn main() -> ExitCode {
         Command::Recover(args) => cli::recover::run(&args),
         Command::Serve(args) => cli::serve::run(args),
         Command::Demo(args) => cli::demo::run(args),
+        Command::Replay(args) => cli::replay::run(&args),
+        Command::Synth(args) => cli::synth::run(&args),
     };
     match result {
         Ok(code) => code,

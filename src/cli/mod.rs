@@ -5,4 +5,6 @@ pub mod demo;
 pub mod dynamics;
 pub mod fit;
 pub mod recover;
+pub mod replay;
 pub mod serve;
+pub mod synth;
