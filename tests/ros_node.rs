@@ -395,7 +395,8 @@ async fn topics_services_parameters_and_recording() {
         let m = m.expect("message");
         match m.topic() {
             "/robot1/joint_accelerations" => inputs += 1,
-            "/robot1/joint_higher_derivatives" => derivs += 1,
+            // Outputs are recorded at `/<topic>` as hodyn replay writes them.
+            "/joint_higher_derivatives" => derivs += 1,
             other => panic!("unexpected topic {other}"),
         }
     }

@@ -195,17 +195,21 @@ struct Outputs {
     joint_state: Publisher<JointState>,
     segments: Publisher<SegmentArray>,
     diagnostics: Publisher<DiagnosticArray>,
-    /// Resolved names, for the recording, in the order of [`Published`].
+    /// Recording topic names, in the order of [`Published::TOPICS`]: `/<topic>` whatever the
+    /// node's namespace, as `hodyn replay` writes its outputs, so `hodyn replay live.mcap
+    /// --expect live.mcap` compares like with like.
     names: [String; 6],
     errors: u64,
     count: u64,
 }
 
 impl Outputs {
-    fn publish(&mut self, p: Published, recorder: Option<&Recorder>) {
+    /// Publishes `p`; with a recorder, records it at `log_time_ns` (that of the input that
+    /// caused it, as `hodyn replay` writes it).
+    fn publish(&mut self, p: Published, recorder: Option<&Recorder>, log_time_ns: u64) {
         if let Some(rec) = recorder {
             let topic = &self.names[p.kind()];
-            let stamp = p.stamp_ns().max(0) as u64;
+            let stamp = log_time_ns;
             match &p {
                 Published::Derivatives(m) => rec.record(topic, m, stamp),
                 Published::Energies(m) => rec.record(topic, m, stamp),
@@ -360,7 +364,7 @@ pub async fn run(
         joint_state: out!(topics::JOINT_STATE, JointState),
         segments: out!(topics::SEGMENTS, SegmentArray),
         diagnostics: out!(topics::DIAGNOSTICS, DiagnosticArray),
-        names: Published::TOPICS.map(|n| resolver.resolve(n)),
+        names: Published::TOPICS.map(|n| format!("/{}", n.trim_start_matches('/'))),
         errors: 0,
         count: 0,
     };
@@ -551,6 +555,7 @@ pub async fn run(
     let mut out: Vec<Published> = Vec::with_capacity(16);
     let mut timing = TimingRing::new();
     let mut received: u64 = 0;
+    let mut last_input_log_ns: u64 = 0;
     let mut rejected: u64 = 0;
     let mut received_at_last_report: u64 = 0;
     let mut last_report = Instant::now();
@@ -603,9 +608,11 @@ pub async fn run(
                 received += 1;
                 ensure_core(&mut core, &mut said_spline_only, &node, &model_text, &config)?;
                 let Some(c) = core.as_mut() else { continue };
+                // The input's log time in the recording: its header stamp (time from stamps
+                // only, so a recording is reproducible).
+                last_input_log_ns = msg.header.stamp.as_nanos().max(0) as u64;
                 if let Some(rec) = &recorder {
-                    let stamp = msg.header.stamp.as_nanos().max(0) as u64;
-                    rec.record(&input_topic_name, &msg, stamp);
+                    rec.record(&input_topic_name, &msg, last_input_log_ns);
                 }
                 out.clear();
                 let processed = c.process(&msg, &mut out);
@@ -637,7 +644,7 @@ pub async fn run(
                     }
                 }
                 for p in out.drain(..) {
-                    outputs.publish(p, recorder.as_ref());
+                    outputs.publish(p, recorder.as_ref(), last_input_log_ns);
                 }
                 if let Some(live) = &live {
                     if let Ok(mut l) = live.lock() {
@@ -793,7 +800,7 @@ pub async fn run(
                     status,
                 };
                 // Wall-clock status: published, not recorded (replays cannot reproduce it).
-                outputs.publish(Published::Diagnostics(array), None);
+                outputs.publish(Published::Diagnostics(array), None, 0);
                 if let Some(live) = &live {
                     if let Ok(mut l) = live.lock() {
                         l.input_rate_hz = rate;
@@ -814,7 +821,7 @@ pub async fn run(
         out.clear();
         c.finish(&mut out);
         for p in out.drain(..) {
-            outputs.publish(p, recorder.as_ref());
+            outputs.publish(p, recorder.as_ref(), last_input_log_ns);
         }
     }
     let recording = match recorder {
