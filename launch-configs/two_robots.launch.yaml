@@ -1,0 +1,13 @@
+# Two robots side by side, the YAML form of two_robots.launch.xml:
+#   ros2 launch launch-configs/two_robots.launch.yaml
+launch:
+  - include:
+      file: $(dirname)/fanuc.launch.yaml
+      arg:
+        - name: namespace
+          value: robot1
+  - include:
+      file: $(dirname)/two_tr.launch.yaml
+      arg:
+        - name: namespace
+          value: robot2
