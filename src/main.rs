@@ -20,6 +20,10 @@ enum Command {
     Dynamics(cli::dynamics::DynamicsArgs),
     /// Salvage a truncated recording: every complete message into a complete MCAP file.
     Recover(cli::recover::RecoverArgs),
+    /// The live ROS 2 node (topics, services, parameters; --ros-args conventions).
+    Serve(cli::serve::ServeArgs),
+    /// The node plus a simulated sensor on loopback, with a live status line and a recording.
+    Demo(cli::demo::DemoArgs),
     /// Run the pipeline over a recording: inputs and outputs into a new MCAP, optionally compared.
     Replay(cli::replay::ReplayArgs),
     /// Write a synthetic JointAccelerations recording (fanuc-rotation, fanuc-sudden-stop, two-tr, noisy).
@@ -28,7 +32,15 @@ enum Command {
 
 fn main() -> ExitCode {
     tracing_subscriber::fmt()
-        .with_env_filter(tracing_subscriber::EnvFilter::from_default_env())
+        // Without RUST_LOG: errors, the live node's own log lines (ros2-client's rosout target),
+        // and not RustDDS's spurious leave_multicast_group errors at shutdown.
+        .with_env_filter(
+            tracing_subscriber::EnvFilter::try_from_default_env().unwrap_or_else(|_| {
+                tracing_subscriber::EnvFilter::new(
+                    "error,ros2_client::rosout=info,rustdds::network::udp_listener=off",
+                )
+            }),
+        )
         .with_writer(std::io::stderr)
         .init();
     let cli = match Cli::try_parse() {
@@ -39,6 +51,8 @@ fn main() -> ExitCode {
         Command::Fit(args) => cli::fit::run(&args),
         Command::Dynamics(args) => cli::dynamics::run(args),
         Command::Recover(args) => cli::recover::run(&args),
+        Command::Serve(args) => cli::serve::run(args),
+        Command::Demo(args) => cli::demo::run(args),
         Command::Replay(args) => cli::replay::run(&args),
         Command::Synth(args) => cli::synth::run(&args),
     };
