@@ -385,3 +385,36 @@ fn two_tr_torques_match_the_closed_forms_within_the_spline_error() {
         "2TR at the knots: worst |Q − closed form| / max(1, |closed form|) = {worst_ratio:.2e}"
     );
 }
+
+#[test]
+fn noisy_bag_is_smoothed() {
+    let derivatives: Vec<JointHigherDerivatives> =
+        read_topic("bags/noisy.expected.mcap", "/joint_higher_derivatives");
+    assert_eq!(derivatives.len(), 52);
+    let law = |t: f64| hodyn::synth::rest_to_rest(std::f64::consts::PI, 1.7, t.clamp(0.0, 1.7));
+    let snap_peak = (0..=1000)
+        .map(|i| law(1.7 * i as f64 / 1000.0)[4].abs())
+        .fold(0.0, f64::max);
+    let (mut sum, mut n) = (0.0, 0);
+    for d in &derivatives {
+        let t = (d.header.stamp.as_nanos() - hodyn::synth::START_STAMP_NS) as f64 * 1e-9;
+        if (0.2..=1.5).contains(&t) {
+            sum += (d.snap[0] - law(t)[4]).powi(2);
+            n += 1;
+        }
+    }
+    let rms = (sum / n as f64).sqrt() / snap_peak;
+    eprintln!("noisy bag (smoothing auto, lag 5): snap rms error {rms:.3} of peak on [0.2, 1.5] s");
+    // Issue 2, automatic λ: ≤ 15 % of peak (exact interpolation gives 50–95 %).
+    assert!(rms <= 0.15, "{rms}");
+    // The smoothing diagnostics say so.
+    let diagnostics: Vec<hodyn::msgs::diagnostic_msgs::msg::DiagnosticArray> =
+        read_topic("bags/noisy.expected.mcap", "/diagnostics");
+    let mode = diagnostics[0].status[0]
+        .values
+        .iter()
+        .find(|v| v.key == "mode")
+        .map(|v| v.value.clone())
+        .unwrap();
+    assert!(mode.starts_with("smoothing auto"), "{mode}");
+}
