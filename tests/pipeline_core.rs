@@ -771,3 +771,18 @@ fn the_first_message_names_the_joints_and_must_be_valid() {
         "unknown_joint"
     );
 }
+
+#[test]
+fn pipeline_is_send_and_reply_limits_for_a_7_joint_arm() {
+    fn assert_send<T: Send>() {}
+    assert_send::<Pipeline>();
+    let pipeline = Pipeline::new(
+        &config(&[]),
+        Some(model("tests/fixtures/dynamics/arm7.urdf")),
+    )
+    .unwrap();
+    let limits = pipeline.reply_limits();
+    eprintln!("7-joint arm with dynamics: {limits:?}");
+    assert!(limits.max_evaluate_stamps >= 10, "{limits:?}");
+    assert!(limits.max_segments >= 100, "{limits:?}");
+}
