@@ -9,6 +9,7 @@ pub mod config;
 pub mod dynamics;
 pub mod msgs;
 pub mod pipeline;
+pub mod plot;
 pub mod ros;
 pub mod spline;
 pub mod synth;

@@ -20,6 +20,8 @@ enum Command {
     Dynamics(cli::dynamics::DynamicsArgs),
     /// Salvage a truncated recording: every complete message into a complete MCAP file.
     Recover(cli::recover::RecoverArgs),
+    /// PNG (and SVG) figures of a recording: one per quantity group, one panel per joint.
+    Plot(cli::plot::PlotArgs),
 }
 
 fn main() -> ExitCode {
@@ -35,6 +37,7 @@ fn main() -> ExitCode {
         Command::Fit(args) => cli::fit::run(&args),
         Command::Dynamics(args) => cli::dynamics::run(args),
         Command::Recover(args) => cli::recover::run(&args),
+        Command::Plot(args) => cli::plot::run(&args),
     };
     match result {
         Ok(code) => code,

@@ -3,4 +3,5 @@
 
 pub mod dynamics;
 pub mod fit;
+pub mod plot;
 pub mod recover;
