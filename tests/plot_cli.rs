@@ -23,6 +23,18 @@ fn hodyn(args: &[&str]) -> Output {
         .expect("run hodyn")
 }
 
+/// `hodyn plot BAG --out OUT_DIR EXTRA…`.
+fn plot(bag: &Path, out_dir: &Path, extra: &[&str]) -> Output {
+    let mut args = vec![
+        "plot",
+        bag.to_str().expect("utf-8 path"),
+        "--out",
+        out_dir.to_str().expect("utf-8 path"),
+    ];
+    args.extend_from_slice(extra);
+    hodyn(&args)
+}
+
 fn scratch(name: &str) -> PathBuf {
     let dir = std::env::temp_dir().join(format!("hodyn-plot-{}-{name}", std::process::id()));
     let _ = std::fs::remove_dir_all(&dir);
@@ -232,15 +244,8 @@ fn full_recording_gives_four_figures_in_png_and_svg() {
     let bag = dir.join("two-tr.out.mcap");
     write_recording(&bag, Content::WithDynamics);
     let out_dir = dir.join("figures");
-    let out = hodyn(&[
-        "plot",
-        bag.to_str().expect("utf-8 path"),
-        "--out",
-        out_dir.to_str().expect("utf-8 path"),
-        "--svg",
-        "--urdf",
-        concat!(env!("CARGO_MANIFEST_DIR"), "/robots/two_tr.urdf"),
-    ]);
+    let urdf = concat!(env!("CARGO_MANIFEST_DIR"), "/robots/two_tr.urdf");
+    let out = plot(&bag, &out_dir, &["--svg", "--urdf", urdf]);
     assert!(
         out.status.success(),
         "plot failed: {}",
@@ -310,12 +315,7 @@ fn spline_only_recording_has_no_energy_or_torque_figure() {
     let bag = dir.join("spline-only.mcap");
     write_recording(&bag, Content::SplineOnly);
     let out_dir = dir.join("figures");
-    let out = hodyn(&[
-        "plot",
-        bag.to_str().expect("utf-8 path"),
-        "--out",
-        out_dir.to_str().expect("utf-8 path"),
-    ]);
+    let out = plot(&bag, &out_dir, &[]);
     assert!(
         out.status.success(),
         "{}",
@@ -351,15 +351,14 @@ fn assert_one_line_error(out: &Output, needle: &str) {
 fn bad_inputs_exit_2_with_one_line() {
     let dir = scratch("bad");
     let out_dir = dir.join("figures");
-    let out_arg = out_dir.to_str().expect("utf-8 path");
 
     let missing = dir.join("missing.mcap");
-    let out = hodyn(&["plot", missing.to_str().expect("utf-8"), "--out", out_arg]);
+    let out = plot(&missing, &out_dir, &[]);
     assert_one_line_error(&out, "missing.mcap");
 
     let text = dir.join("notes.mcap");
     std::fs::write(&text, "t,j1\n0,1\n").expect("write");
-    let out = hodyn(&["plot", text.to_str().expect("utf-8"), "--out", out_arg]);
+    let out = plot(&text, &out_dir, &[]);
     assert_one_line_error(&out, "not an MCAP file");
 
     let foreign = dir.join("foreign.mcap");
@@ -371,7 +370,7 @@ fn bad_inputs_exit_2_with_one_line() {
     };
     bag.write("/joint_states", &state, 1).expect("write");
     bag.finish().expect("finish");
-    let out = hodyn(&["plot", foreign.to_str().expect("utf-8"), "--out", out_arg]);
+    let out = plot(&foreign, &out_dir, &[]);
     assert_one_line_error(&out, "holds no hodyn topic");
     assert_one_line_error(&out, "/joint_states (sensor_msgs/msg/JointState)");
     assert!(!out_dir.exists(), "nothing is written for a bad input");
@@ -382,12 +381,7 @@ fn input_only_recording_asks_for_a_replay() {
     let dir = scratch("input-only");
     let bag = dir.join("inputs.mcap");
     write_recording(&bag, Content::InputOnly);
-    let out = hodyn(&[
-        "plot",
-        bag.to_str().expect("utf-8"),
-        "--out",
-        dir.join("figures").to_str().expect("utf-8"),
-    ]);
+    let out = plot(&bag, &dir.join("figures"), &[]);
     assert_one_line_error(&out, "hodyn replay");
 }
 
