@@ -5,3 +5,5 @@ pub mod dynamics;
 pub mod fit;
 pub mod plot;
 pub mod recover;
+pub mod replay;
+pub mod synth;
