@@ -1,6 +1,6 @@
 //! `hodyn plot` end to end: MCAP files written here with BagWriter from the synth truths
 //! (2TR scenario: three joints), plotted by the binary; the figures are decoded and checked.
-//! Bad inputs exit 2 with one line on stderr.
+//! An input-only recording is replayed first. Bad inputs exit 2 with one line on stderr.
 
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
@@ -321,12 +321,10 @@ fn spline_only_recording_has_no_energy_or_torque_figure() {
         "{}",
         String::from_utf8_lossy(&out.stderr)
     );
-    let mut files: Vec<String> = std::fs::read_dir(&out_dir)
-        .expect("figures dir")
-        .map(|e| e.expect("entry").file_name().to_string_lossy().into_owned())
-        .collect();
-    files.sort();
-    assert_eq!(files, ["higher_derivatives.png", "kinematics.png"]);
+    assert_eq!(
+        files_in(&out_dir),
+        ["higher_derivatives.png", "kinematics.png"]
+    );
     let png = Png::read(&out_dir.join("kinematics.png"));
     assert_eq!((png.width, png.height), expected_size(3, 3));
 }
@@ -376,22 +374,101 @@ fn bad_inputs_exit_2_with_one_line() {
     assert!(!out_dir.exists(), "nothing is written for a bad input");
 }
 
-#[test]
-fn input_only_recording_asks_for_a_replay() {
-    let dir = scratch("input-only");
-    let bag = dir.join("inputs.mcap");
-    write_recording(&bag, Content::InputOnly);
-    let out = plot(&bag, &dir.join("figures"), &[]);
-    assert_one_line_error(&out, "hodyn replay");
+/// Sorted file names in `dir`.
+fn files_in(dir: &Path) -> Vec<String> {
+    let mut files: Vec<String> = std::fs::read_dir(dir)
+        .expect("figures dir")
+        .map(|e| e.expect("entry").file_name().to_string_lossy().into_owned())
+        .collect();
+    files.sort();
+    files
 }
 
 #[test]
-fn help_has_an_example() {
+fn input_only_recording_is_replayed_then_plotted() {
+    let dir = scratch("input-only");
+    let bag = dir.join("inputs.mcap");
+    write_recording(&bag, Content::InputOnly);
+    // Without a config: replayed spline-only, so no energy or torque figure.
+    let spline_dir = dir.join("spline-only");
+    let out = plot(&bag, &spline_dir, &[]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert_eq!(
+        files_in(&spline_dir),
+        [
+            "higher_derivatives.png",
+            "inputs.replayed.mcap",
+            "kinematics.png"
+        ]
+    );
+    // With the 2TR config (its relative robot_description_file needs the repository root as
+    // the working directory): the model gives energies and torques too.
+    let model_dir = dir.join("with-model");
+    let out = Command::new(env!("CARGO_BIN_EXE_hodyn"))
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .args(["plot", bag.to_str().expect("utf-8"), "--out"])
+        .arg(&model_dir)
+        .args(["--config", "launch-configs/two_tr.params.yaml"])
+        .output()
+        .expect("run hodyn");
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert_eq!(
+        files_in(&model_dir),
+        [
+            "energies.png",
+            "higher_derivatives.png",
+            "inputs.replayed.mcap",
+            "kinematics.png",
+            "torques.png"
+        ]
+    );
+    let png = Png::read(&model_dir.join("torques.png"));
+    assert_eq!((png.width, png.height), expected_size(3, 3));
+}
+
+/// The examples in `hodyn plot --help` run as printed (from the repository root, with --out
+/// redirected to a scratch directory) and write figures.
+#[test]
+fn help_examples_work() {
     let out = hodyn(&["plot", "--help"]);
     assert!(out.status.success());
-    let help = String::from_utf8_lossy(&out.stdout);
-    assert!(
-        help.contains("Example:") && help.contains("hodyn plot "),
-        "{help}"
-    );
+    let help = String::from_utf8_lossy(&out.stdout).into_owned();
+    let examples: Vec<&str> = help
+        .lines()
+        .skip_while(|l| !l.starts_with("Examples"))
+        .filter_map(|l| l.trim().strip_prefix("hodyn "))
+        .collect();
+    assert_eq!(examples.len(), 2, "{help}");
+    for (i, example) in examples.iter().enumerate() {
+        let dir = scratch(&format!("example-{i}"));
+        let mut args: Vec<String> = example.split_whitespace().map(str::to_owned).collect();
+        let out_at = args.iter().position(|a| a == "--out").expect("--out") + 1;
+        args[out_at] = dir.display().to_string();
+        let run = Command::new(env!("CARGO_BIN_EXE_hodyn"))
+            .current_dir(env!("CARGO_MANIFEST_DIR"))
+            .args(&args)
+            .output()
+            .expect("run hodyn");
+        assert!(
+            run.status.success(),
+            "hodyn {example}: {}",
+            String::from_utf8_lossy(&run.stderr)
+        );
+        assert!(
+            dir.join("kinematics.png").exists(),
+            "hodyn {example}: no kinematics.png"
+        );
+        assert!(
+            dir.join("torques.png").exists(),
+            "hodyn {example}: no torques.png"
+        );
+    }
 }

@@ -1,14 +1,19 @@
-//! `hodyn plot IN.mcap --out DIR [--svg] [--urdf ROBOT.urdf]`: PNG (and SVG) figures of a
-//! recording hodyn wrote (replay output or a live recording). See [`hodyn::plot`].
+//! `hodyn plot IN.mcap --out DIR [--svg] [--urdf ROBOT.urdf] [--config PARAMS.yaml]`: PNG (and
+//! SVG) figures of a recording hodyn wrote (replay output or a live recording). See
+//! [`hodyn::plot`]. A recording with only `joint_accelerations` input is first replayed, exactly
+//! as `hodyn replay` does, into `DIR/<name>.replayed.mcap`, and that is plotted.
 
+use std::collections::BTreeMap;
 use std::io::IsTerminal as _;
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
-use anyhow::bail;
+use anyhow::Context as _;
 use hodyn::bag::BagReader;
-use hodyn::plot::{self, PlotOptions, Recording};
+use hodyn::plot::{self, JointUnit, PlotOptions, Recording};
 use indicatif::{ProgressBar, ProgressStyle};
+
+use super::replay;
 
 /// Draw figures of a recording: one per quantity group, one panel per joint.
 #[derive(clap::Args, Debug)]
@@ -20,14 +25,14 @@ Figures (only those the recording has data for):
   torques.png             efforts Q, Q', Q'' per joint
 Solid lines: settled segments (the `segments` topic) evaluated; dashed lines with markers: the
 output messages at the lag (provisional); ticks along the bottom: knots (input sample times).
-Time is in seconds from the earliest stamp in the file.
+Time is in seconds from the earliest stamp in the file. A recording with only joint_accelerations
+input is replayed first (with --config, as `hodyn replay` would) into DIR/<name>.replayed.mcap.
 
-Example:
-  hodyn replay bags/two-tr.mcap --out /tmp/two-tr.out.mcap --config launch-configs/two_tr.params.yaml
-  hodyn plot /tmp/two-tr.out.mcap --out /tmp/two-tr-figures --urdf robots/two_tr.urdf --svg")]
+Examples (from the repository root):
+  hodyn plot bags/two-tr.expected.mcap --out /tmp/two-tr-figures --urdf robots/two_tr.urdf --svg
+  hodyn plot bags/fanuc-rotation.mcap --out /tmp/fanuc --config launch-configs/fanuc.params.yaml")]
 pub struct PlotArgs {
-    /// A recording hodyn wrote (its outputs; a bag with only joint_accelerations must be
-    /// replayed first).
+    /// A recording hodyn wrote, or one with only joint_accelerations input (replayed first).
     pub input: PathBuf,
     /// Directory for the figures (created if missing; existing figures are overwritten).
     #[arg(long)]
@@ -35,9 +40,13 @@ pub struct PlotArgs {
     /// Also write SVG files next to the PNGs.
     #[arg(long)]
     pub svg: bool,
-    /// Robot description: labels each joint in rad / N·m or m / N (default "rad or m").
+    /// Robot description: labels each joint in rad / N·m or m / N (default "rad or m";
+    /// without it, the config's robot_description_file is used).
     #[arg(long)]
     pub urdf: Option<PathBuf>,
+    /// ROS parameter file for replaying an input-only recording (as `hodyn replay --config`).
+    #[arg(long)]
+    pub config: Option<PathBuf>,
 }
 
 /// A bar on stderr when it is a terminal; hidden otherwise (logs and CI stay clean).
@@ -53,14 +62,11 @@ fn progress_bar(length: u64, what: &str) -> ProgressBar {
     bar
 }
 
-pub fn run(args: &PlotArgs) -> anyhow::Result<ExitCode> {
-    let source = args.input.display().to_string();
-    let joint_units = match &args.urdf {
-        Some(path) => plot::joint_units_from_urdf(path)?,
-        None => Default::default(),
-    };
+/// Reads the plottable content of `path` (progress bar while reading).
+fn read_recording(path: &Path) -> anyhow::Result<Recording> {
+    let source = path.display().to_string();
     // Bag errors carry their causes in their text: flatten so main prints them once.
-    let reader = BagReader::open(&args.input).map_err(|err| anyhow::anyhow!("{err}"))?;
+    let reader = BagReader::open(path).map_err(|err| anyhow::anyhow!("{err}"))?;
     if let Some(cut) = reader.truncation() {
         tracing::warn!("{source} is truncated ({cut}); plotting what it holds");
     }
@@ -70,16 +76,53 @@ pub fn run(args: &PlotArgs) -> anyhow::Result<ExitCode> {
     for topic in &recording.ignored_topics {
         tracing::warn!("{source}: topic {topic} not plotted (another topic has the same type)");
     }
-    if !recording.has_outputs() {
-        bail!(
-            "{source} holds only joint_accelerations input, no hodyn outputs: replay it first \
-             (`hodyn replay {source} --out OUT.mcap [--config PARAMS.yaml]`) and plot OUT.mcap"
-        );
+    Ok(recording)
+}
+
+/// Unit families from --urdf, else from the config's robot_description_file, else none.
+fn joint_units(args: &PlotArgs) -> anyhow::Result<BTreeMap<String, JointUnit>> {
+    if let Some(path) = &args.urdf {
+        return Ok(plot::joint_units_from_urdf(path)?);
     }
-    let file_name = args
-        .input
+    let config = replay::load_config(args.config.as_deref())?;
+    if config.robot_description_file.is_empty() {
+        return Ok(BTreeMap::new());
+    }
+    Ok(plot::joint_units_from_urdf(Path::new(
+        &config.robot_description_file,
+    ))?)
+}
+
+pub fn run(args: &PlotArgs) -> anyhow::Result<ExitCode> {
+    let joint_units = joint_units(args)?;
+    let mut plotted = args.input.clone();
+    let mut recording = read_recording(&args.input)?;
+    if !recording.has_outputs() {
+        // Only inputs: replay them exactly as `hodyn replay` would, then plot the result.
+        std::fs::create_dir_all(&args.out)
+            .with_context(|| format!("creating {}", args.out.display()))?;
+        let stem = args
+            .input
+            .file_stem()
+            .map_or("input".into(), |s| s.to_string_lossy().into_owned());
+        plotted = args.out.join(format!("{stem}.replayed.mcap"));
+        let replay_args = replay::ReplayArgs {
+            input: args.input.clone(),
+            out: plotted.clone(),
+            config: args.config.clone(),
+            input_topic: None,
+            expect: None,
+            tol: 0.0,
+            dump_json: None,
+        };
+        replay::run(&replay_args)?;
+        recording = read_recording(&plotted)?;
+    }
+    let file_name = plotted
         .file_name()
-        .map_or(source.clone(), |n| n.to_string_lossy().into_owned());
+        .map_or(plotted.display().to_string(), |n| {
+            n.to_string_lossy().into_owned()
+        });
     let options = PlotOptions {
         svg: args.svg,
         joint_units,
