@@ -28,6 +28,8 @@ enum Command {
     Replay(cli::replay::ReplayArgs),
     /// Write a synthetic JointAccelerations recording (fanuc-rotation, fanuc-sudden-stop, two-tr, noisy).
     Synth(cli::synth::SynthArgs),
+    /// PNG (and SVG) figures of a recording: one per quantity group, one panel per joint.
+    Plot(cli::plot::PlotArgs),
 }
 
 fn main() -> ExitCode {
@@ -55,6 +57,7 @@ fn main() -> ExitCode {
         Command::Demo(args) => cli::demo::run(args),
         Command::Replay(args) => cli::replay::run(&args),
         Command::Synth(args) => cli::synth::run(&args),
+        Command::Plot(args) => cli::plot::run(&args),
     };
     match result {
         Ok(code) => code,

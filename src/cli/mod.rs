@@ -4,6 +4,7 @@
 pub mod demo;
 pub mod dynamics;
 pub mod fit;
+pub mod plot;
 pub mod recover;
 pub mod replay;
 pub mod serve;
