@@ -32,7 +32,8 @@ pub enum PlotError {
     },
     #[error(
         "{source_name} holds no hodyn topic (joint_accelerations, joint_higher_derivatives, \
-         segments, acceleration_energies, higher_order_torques); it has: {}",
+         segments, acceleration_energies, higher_order_torques); it has: {}; plot a file written \
+         by `hodyn replay` or recorded by the live node (record.path)",
         if found.is_empty() { "no topics".to_owned() } else { found.join(", ") }
     )]
     NoHodynTopics {
