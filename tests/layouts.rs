@@ -297,7 +297,10 @@ fn plotjuggler_layout_refers_to_existing_topics_and_fields() {
             _ => continue,
         };
         let Some(e) = element else { continue };
-        let name = String::from_utf8_lossy(e.name().as_ref()).into_owned();
+        let name = e.name().into_inner().to_owned();
+        // quick-xml 0.42 deprecates unescape_value for normalized_value(XmlVersion); both read
+        // these plain attributes the same.
+        #[allow(deprecated)]
         let attr = |key: &str| -> Option<String> {
             e.try_get_attribute(key)
                 .expect("attribute syntax")
