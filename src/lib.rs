@@ -10,5 +10,6 @@ pub mod dynamics;
 pub mod msgs;
 pub mod pipeline;
 pub mod ros;
+pub mod samples_csv;
 pub mod spline;
 pub mod synth;

@@ -3,12 +3,13 @@
 //! Input: header `t,<joint>,<joint>,…`, then one row per sample: time in seconds (strictly
 //! increasing) and one acceleration per joint. Output: the segments per joint, as a table or
 //! (`--json`) `{"joints":[{"name":…,"segments":[{"t0":…,"t1":…,"coeffs":[c0,…,c5]}]}]}`.
-//! Every input error names file:line:column.
+//! Every input error names file:line:column (the reader is [`hodyn::samples_csv`]).
 
 use std::path::PathBuf;
 use std::process::ExitCode;
 
 use anyhow::{Context, anyhow, bail};
+use hodyn::samples_csv;
 use hodyn::spline::smoothing::{Smoothing, smooth_joints};
 use hodyn::spline::{Basis, BatchConfig, EndCondition, QuinticSpline, boundary::min_intervals};
 
@@ -79,14 +80,6 @@ struct JsonSegment {
     coeffs: [f64; 6],
 }
 
-/// The samples of a CSV file, column-major, with the line of every row for messages.
-struct Samples {
-    names: Vec<String>,
-    times: Vec<f64>,
-    accelerations: Vec<Vec<f64>>,
-    last_line: u64,
-}
-
 pub fn run(args: &FitArgs) -> anyhow::Result<ExitCode> {
     let file = args.samples.display().to_string();
     let start = parse_end("--start", args.start.as_deref().unwrap_or(DEFAULT_START))?;
@@ -105,7 +98,7 @@ pub fn run(args: &FitArgs) -> anyhow::Result<ExitCode> {
             "--start/--end do not apply with --smoothing {smoothing}: the smoothing spline has natural ends (snap 0)"
         );
     }
-    let samples = read_samples(&file)?;
+    let samples = samples_csv::read_path(&args.samples)?;
     let joints = samples.names.len();
     let needed = if smoothing_on {
         SMOOTHING_MIN_SAMPLES
@@ -242,122 +235,4 @@ fn parse_list(option: &str, text: &str, names: &[String]) -> anyhow::Result<Vec<
         );
     }
     Ok(values)
-}
-
-fn read_samples(file: &str) -> anyhow::Result<Samples> {
-    let mut reader = csv::ReaderBuilder::new()
-        .has_headers(false)
-        .flexible(true)
-        .trim(csv::Trim::All)
-        .from_path(file)
-        .map_err(|e| anyhow!("{file}: cannot read: {}", csv_reason(&e)))?;
-    let mut records = reader.records();
-    let header = match records.next() {
-        None => bail!("{file}:1:1: empty file: expected a header t,<joint>,..."),
-        Some(record) => record.map_err(|e| csv_error(file, &e))?,
-    };
-    // A UTF-8 byte-order mark (spreadsheet exports) is not part of the first name.
-    let first = header
-        .get(0)
-        .map(|f| f.trim_start_matches('\u{feff}').trim());
-    if first != Some("t") {
-        bail!(
-            "{file}:1:1: first header column is \"{}\", expected \"t\" (time in seconds): the header is t,<joint>,...",
-            header.get(0).unwrap_or("")
-        );
-    }
-    if header.len() < 2 {
-        bail!(
-            "{file}:1:2: header has no joint columns: expected t,<joint>,... with one acceleration column per joint"
-        );
-    }
-    let names: Vec<String> = header.iter().skip(1).map(str::to_string).collect();
-    for (i, name) in names.iter().enumerate() {
-        if name.is_empty() {
-            bail!("{file}:1:{}: empty joint name in the header", i + 2);
-        }
-        if names[..i].contains(name) {
-            bail!(
-                "{file}:1:{}: joint \"{name}\" appears twice in the header",
-                i + 2
-            );
-        }
-    }
-    let mut samples = Samples {
-        accelerations: vec![Vec::new(); names.len()],
-        names,
-        times: Vec::new(),
-        last_line: 1,
-    };
-    let mut previous: Option<(f64, u64)> = None;
-    for record in records {
-        let record = record.map_err(|e| csv_error(file, &e))?;
-        let line = record.position().map_or(0, |p| p.line());
-        samples.last_line = line;
-        let expected = samples.names.len() + 1;
-        if record.len() != expected {
-            bail!(
-                "{file}:{line}:{}: row has {} fields, the header has {expected} (t and {} joints): every row needs a time and one acceleration per joint",
-                record.len().min(expected) + 1,
-                record.len(),
-                samples.names.len()
-            );
-        }
-        for (column, field) in record.iter().enumerate() {
-            let what = if column == 0 {
-                "time t".to_string()
-            } else {
-                format!("acceleration of joint \"{}\"", samples.names[column - 1])
-            };
-            let value: f64 = field.parse().map_err(|_| {
-                anyhow!(
-                    "{file}:{line}:{}: {what} \"{field}\" is not a number",
-                    column + 1
-                )
-            })?;
-            if value.is_nan() {
-                bail!("{file}:{line}:{}: {what} is NaN", column + 1);
-            }
-            if value.is_infinite() {
-                bail!("{file}:{line}:{}: {what} is infinite", column + 1);
-            }
-            if column == 0 {
-                if let Some((t_previous, line_previous)) = previous
-                    && value <= t_previous
-                {
-                    let kind = if value == t_previous {
-                        "duplicates"
-                    } else {
-                        "is before"
-                    };
-                    bail!(
-                        "{file}:{line}:1: t = {value} {kind} t = {t_previous} of line {line_previous}: times must strictly increase (sort the rows, drop duplicates)"
-                    );
-                }
-                previous = Some((value, line));
-                samples.times.push(value);
-            } else {
-                samples.accelerations[column - 1].push(value);
-            }
-        }
-    }
-    Ok(samples)
-}
-
-fn csv_reason(error: &csv::Error) -> String {
-    match error.kind() {
-        csv::ErrorKind::Io(e) => e.to_string(),
-        csv::ErrorKind::Utf8 { .. } => "not valid UTF-8 text".to_string(),
-        _ => error.to_string(),
-    }
-}
-
-fn csv_error(file: &str, error: &csv::Error) -> anyhow::Error {
-    let (line, column) = match error.kind() {
-        csv::ErrorKind::Utf8 { pos, err } => {
-            (pos.as_ref().map_or(0, |p| p.line()), err.field() + 1)
-        }
-        _ => (error.position().map_or(0, |p| p.line()), 1),
-    };
-    anyhow!("{file}:{line}:{column}: {}", csv_reason(error))
 }
