@@ -7,6 +7,9 @@ cd "$(dirname "$0")/.."
 echo "== cargo test (release, locked)"
 cargo test --release --locked
 
+echo "== fuzzing (tests/fuzz.sh: every cargo-fuzz target, HODYN_FUZZ_SECONDS each, default 20)"
+tests/fuzz.sh
+
 if [ -x tests/interop/run.sh ]; then
     echo "== interop tests (Python venv with pinned packages)"
     tests/interop/run.sh
