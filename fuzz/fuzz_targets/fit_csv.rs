@@ -31,13 +31,13 @@ fuzz_target!(|data: &[u8]| {
     assert!(samples.times.windows(2).all(|w| w[0] < w[1]));
 
     let config = BatchConfig::new(samples.names.len());
-    if n > min_intervals(config.start, config.end) {
-        if let Ok(fit) = QuinticSpline::fit(&samples.times, &samples.accelerations, &config) {
-            assert_eq!(fit.segment_count(), n - 1);
-            for joint in 0..samples.names.len() {
-                for basis in [Basis::Local, Basis::Global] {
-                    assert_eq!(fit.segments(joint, basis).count(), n - 1);
-                }
+    if n > min_intervals(config.start, config.end)
+        && let Ok(fit) = QuinticSpline::fit(&samples.times, &samples.accelerations, &config)
+    {
+        assert_eq!(fit.segment_count(), n - 1);
+        for joint in 0..samples.names.len() {
+            for basis in [Basis::Local, Basis::Global] {
+                assert_eq!(fit.segments(joint, basis).count(), n - 1);
             }
         }
     }
