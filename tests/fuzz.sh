@@ -26,15 +26,7 @@ if ! command -v cargo-fuzz >/dev/null 2>&1; then
     cargo install cargo-fuzz --locked --version 0.13.2
 fi
 
-# The pipeline target needs hodyn::pipeline::Pipeline (see fuzz/Cargo.toml).
-features=()
-all_targets=(cdr_decode urdf params_file fit_csv)
-if grep -q '^pub struct Pipeline' src/pipeline/mod.rs 2>/dev/null; then
-    features=(--features pipeline)
-    all_targets+=(pipeline)
-else
-    echo "fuzz: target pipeline not built: this library has no hodyn::pipeline::Pipeline yet"
-fi
+all_targets=(cdr_decode urdf params_file fit_csv pipeline rcl_params)
 read -r -a targets <<<"${HODYN_FUZZ_TARGETS:-${all_targets[*]}}"
 
 # Seeds besides fuzz/corpus/<target>: the sample files the project already has.
@@ -50,7 +42,7 @@ total_start=$(date +%s)
 echo "== fuzz: building ${targets[*]} (cargo fuzz, ${build_flags[*]})"
 build_start=$(date +%s)
 for target in "${targets[@]}"; do
-    cargo fuzz build "${build_flags[@]}" "${features[@]}" "$target"
+    cargo fuzz build "${build_flags[@]}" "$target"
 done
 build_seconds=$(($(date +%s) - build_start))
 echo "fuzz: build took ${build_seconds} s"
@@ -65,7 +57,7 @@ for target in "${targets[@]}"; do
     echo "== fuzz: $target for ${seconds} s"
     set +e
     # -timeout: one input taking over 10 s is a finding (a hang), not something to wait out.
-    cargo fuzz run "${build_flags[@]}" "${features[@]}" "$target" \
+    cargo fuzz run "${build_flags[@]}" "$target" \
         "$work" "fuzz/corpus/$target" "${seeds[@]}" -- \
         -max_total_time="$seconds" -timeout=10 -rss_limit_mb=2048 \
         -artifact_prefix="$artifacts" -print_final_stats=1 >"$log" 2>&1
@@ -83,7 +75,7 @@ for target in "${targets[@]}"; do
         grep -A3 'panicked at' "$log" | head -8 || true
         reproducer=$(sed -n 's/.*Test unit written to \(.*\)$/\1/p' "$log" | tail -1)
         echo "fuzz: $target FAILED; reproducer: ${reproducer:-none written (see $log)}"
-        [ -n "$reproducer" ] && echo "fuzz:   replay with: RUSTC_BOOTSTRAP=1 cargo fuzz run ${build_flags[*]} ${features[*]} $target $reproducer"
+        [ -n "$reproducer" ] && echo "fuzz:   replay with: RUSTC_BOOTSTRAP=1 cargo fuzz run ${build_flags[*]} $target $reproducer"
         echo "fuzz:   full log: $log"
     fi
 done
