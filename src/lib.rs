@@ -11,5 +11,6 @@ pub mod msgs;
 pub mod pipeline;
 pub mod plot;
 pub mod ros;
+pub mod samples_csv;
 pub mod spline;
 pub mod synth;
