@@ -190,7 +190,7 @@ fn check_launch(path: &Path, overrides: &[(String, String)]) -> Vec<String> {
         let command = substitute(command, dir, &vars);
         let tokens: Vec<String> = command.split_whitespace().map(str::to_owned).collect();
         assert_eq!(
-            tokens.get(0).map(String::as_str),
+            tokens.first().map(String::as_str),
             Some("hodyn"),
             "{command}"
         );

@@ -13,6 +13,7 @@ use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
 
 use futures::StreamExt;
+use ros2_client::qos::History;
 use ros2_client::{
     Node, NodeOptions, Publisher, ServiceMapping, ServiceTypeName, log::LogLevel, rosout,
 };
@@ -335,7 +336,10 @@ pub async fn run(
     let reliable = dds::reliable_qos();
     let input_qos = match config.input_qos {
         InputQos::SensorData => dds::sensor_data_qos(),
-        InputQos::Reliable => reliable.clone(),
+        // A deeper reader history than the outputs' 10: with keep-last, a reliable reader still
+        // drops the oldest samples when the node falls behind for a moment (measured at 10 kHz:
+        // ~5 % lost with depth 10 on a loaded machine).
+        InputQos::Reliable => reliable.clone().history(History::KeepLast { depth: 1000 }),
     };
 
     // Topics.
