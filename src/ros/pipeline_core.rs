@@ -41,12 +41,8 @@ impl Core for Pipeline {
         Pipeline::diagnostic_status(self)
     }
 
-    fn set_max_gap(&mut self, _max_gap_s: f64) -> Result<(), String> {
-        Err(
-            "this pipeline cannot change input.max_gap while it runs (set it at start-up, or \
-             before the first sample)"
-                .to_owned(),
-        )
+    fn set_max_gap(&mut self, max_gap_s: f64) -> Result<(), String> {
+        Pipeline::set_max_gap(self, max_gap_s).map_err(|e| e.to_string())
     }
 }
 
