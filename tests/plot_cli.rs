@@ -200,8 +200,8 @@ fn svg_size(path: &Path) -> (u32, u32) {
         match reader.read_event().expect("well-formed svg") {
             quick_xml::events::Event::Start(e) | quick_xml::events::Event::Empty(e) => {
                 assert_eq!(
-                    e.name().as_ref(),
-                    b"svg",
+                    e.name().into_inner(),
+                    "svg",
                     "root element of {}",
                     path.display()
                 );
@@ -210,9 +210,7 @@ fn svg_size(path: &Path) -> (u32, u32) {
                         .try_get_attribute(name)
                         .expect("attribute")
                         .unwrap_or_else(|| panic!("svg without {name}"));
-                    String::from_utf8_lossy(&a.value)
-                        .parse()
-                        .expect("numeric size")
+                    a.value.parse().expect("numeric size")
                 };
                 let size = (attr("width"), attr("height"));
                 // The rest must parse too (a truncated SVG fails here).
