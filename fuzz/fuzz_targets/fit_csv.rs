@@ -44,20 +44,8 @@ fuzz_target!(|data: &[u8]| {
     if n >= SMOOTHING_MIN_SAMPLES
         && let Ok(smoothed) = smooth_joints(&samples.times, &samples.accelerations, Smoothing::Auto)
     {
-        let values: Vec<&[f64]> = smoothed
-            .joints
-            .iter()
-            .map(|j| j.solution.values.as_slice())
-            .collect();
-        let snaps: Vec<&[f64]> = smoothed
-            .joints
-            .iter()
-            .map(|j| j.solution.second_derivatives.as_slice())
-            .collect();
-        let _ = QuinticSpline::from_acceleration_spline(
-            &samples.times,
-            &values,
-            &snaps,
+        let _ = QuinticSpline::from_smoothed(
+            &smoothed,
             &config.initial_position,
             &config.initial_velocity,
             None,

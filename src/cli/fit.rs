@@ -127,16 +127,6 @@ pub fn run(args: &FitArgs) -> anyhow::Result<ExitCode> {
     let fit = if smoothing_on {
         let smoothed = smooth_joints(&samples.times, &samples.accelerations, smoothing)
             .with_context(|| format!("{file}: smoothing failed"))?;
-        let values: Vec<&[f64]> = smoothed
-            .joints
-            .iter()
-            .map(|j| j.solution.values.as_slice())
-            .collect();
-        let snaps: Vec<&[f64]> = smoothed
-            .joints
-            .iter()
-            .map(|j| j.solution.second_derivatives.as_slice())
-            .collect();
         for (name, joint) in samples.names.iter().zip(&smoothed.joints) {
             let sigma = joint
                 .sigma
@@ -146,10 +136,8 @@ pub fn run(args: &FitArgs) -> anyhow::Result<ExitCode> {
                 joint.lambda
             );
         }
-        QuinticSpline::from_acceleration_spline(
-            &samples.times,
-            &values,
-            &snaps,
+        QuinticSpline::from_smoothed(
+            &smoothed,
             &config.initial_position,
             &config.initial_velocity,
             config.end_position.as_deref(),

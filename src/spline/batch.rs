@@ -180,6 +180,34 @@ impl QuinticSpline {
         )
     }
 
+    /// The quintic of a batch smoothing fit: its knot values and snaps integrated from
+    /// (q0, q'0), or solving q'0 from `end_position`.
+    pub fn from_smoothed(
+        smoothed: &super::smoothing::SmoothedSpline,
+        initial_position: &[f64],
+        initial_velocity: &[f64],
+        end_position: Option<&[f64]>,
+    ) -> Result<Self, SplineError> {
+        let values: Vec<&[f64]> = smoothed
+            .joints
+            .iter()
+            .map(|j| j.solution.values.as_slice())
+            .collect();
+        let snaps: Vec<&[f64]> = smoothed
+            .joints
+            .iter()
+            .map(|j| j.solution.second_derivatives.as_slice())
+            .collect();
+        Self::from_acceleration_spline(
+            &smoothed.knots_s,
+            &values,
+            &snaps,
+            initial_position,
+            initial_velocity,
+            end_position,
+        )
+    }
+
     /// The quintic whose second derivative is the given cubic spline of the accelerations:
     /// knot values `values[joint][i]` = q''(t_i) and knot snaps `snaps[joint][i]` = q''''(t_i)
     /// (e.g. a smoothing spline's fitted values and second derivatives). q and q' start from
