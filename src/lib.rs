@@ -9,7 +9,9 @@ pub mod config;
 pub mod dynamics;
 pub mod msgs;
 pub mod pipeline;
+#[cfg(feature = "plot")]
 pub mod plot;
+#[cfg(feature = "ros")]
 pub mod ros;
 pub mod samples_csv;
 pub mod spline;

@@ -20,14 +20,17 @@ enum Command {
     Dynamics(cli::dynamics::DynamicsArgs),
     /// Salvage a truncated recording: every complete message into a complete MCAP file.
     Recover(cli::recover::RecoverArgs),
+    #[cfg(feature = "ros")]
     /// The live ROS 2 node (topics, services, parameters; --ros-args conventions).
     Serve(cli::serve::ServeArgs),
+    #[cfg(feature = "ros")]
     /// The node plus a simulated sensor on loopback, with a live status line and a recording.
     Demo(cli::demo::DemoArgs),
     /// Run the pipeline over a recording: inputs and outputs into a new MCAP, optionally compared.
     Replay(cli::replay::ReplayArgs),
     /// Write a synthetic JointAccelerations recording (fanuc-rotation, fanuc-sudden-stop, two-tr, noisy).
     Synth(cli::synth::SynthArgs),
+    #[cfg(feature = "plot")]
     /// PNG (and SVG) figures of a recording: one per quantity group, one panel per joint.
     Plot(cli::plot::PlotArgs),
 }
@@ -53,10 +56,13 @@ fn main() -> ExitCode {
         Command::Fit(args) => cli::fit::run(&args),
         Command::Dynamics(args) => cli::dynamics::run(args),
         Command::Recover(args) => cli::recover::run(&args),
+        #[cfg(feature = "ros")]
         Command::Serve(args) => cli::serve::run(args),
+        #[cfg(feature = "ros")]
         Command::Demo(args) => cli::demo::run(args),
         Command::Replay(args) => cli::replay::run(&args),
         Command::Synth(args) => cli::synth::run(&args),
+        #[cfg(feature = "plot")]
         Command::Plot(args) => cli::plot::run(&args),
     };
     match result {

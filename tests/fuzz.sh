@@ -1,30 +1,39 @@
 #!/usr/bin/env bash
-# Bounded fuzzing (issue 6 item 5): builds every cargo-fuzz target in fuzz/ and runs each for
-# HODYN_FUZZ_SECONDS (default 20) with libFuzzer, starting from the committed seeds
+# Bounded fuzzing (issue 6 item 5), run by tests/run.sh: builds every libFuzzer target in fuzz/
+# and runs each for HODYN_FUZZ_SECONDS (default 20), starting from the committed seeds
 # (fuzz/corpus/<target>/ plus the repository's own sample files) and extending a working corpus
 # in fuzz/corpus-work/<target>/ (not committed). Exits non-zero on any crash, hang or invariant
-# failure and prints the reproducer's path.
+# failure and prints the reproducer's path and the command that replays it.
 #
 #   tests/fuzz.sh                              every target, 20 s each
 #   HODYN_FUZZ_SECONDS=600 tests/fuzz.sh       the long run by hand
 #   HODYN_FUZZ_TARGETS="urdf fit_csv" tests/fuzz.sh
+#   HODYN_FUZZ_PROFILE=release tests/fuzz.sh   fully optimized build (cargo-fuzz's), slower to build
 #
-# Only stable Rust is available here: RUSTC_BOOTSTRAP=1 lets it take cargo-fuzz's -Z flags.
+# Plain cargo on stable Rust, no cargo-fuzz: the instrumentation is cargo-fuzz's set of -C flags
+# (sancov, 8-bit counters, compare tracing; `--cfg fuzzing`), the build profile `fuzz` in
+# fuzz/Cargo.toml keeps a cold build short (see there), and the targets are run directly.
 # No sanitizer: hodyn has no unsafe code, so AddressSanitizer would only cost build time and
 # halve the executions; panics, overflow checks and debug assertions are what is looked for.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
 seconds=${HODYN_FUZZ_SECONDS:-20}
-export RUSTC_BOOTSTRAP=1
+profile=${HODYN_FUZZ_PROFILE:-fuzz}
 # A separate target dir: instrumented builds share nothing with the normal ones.
 export CARGO_TARGET_DIR=${HODYN_FUZZ_TARGET_DIR:-$PWD/fuzz/target}
-build_flags=(--sanitizer none --debug-assertions)
-
-if ! command -v cargo-fuzz >/dev/null 2>&1; then
-    echo "== installing cargo-fuzz (crates.io)"
-    cargo install cargo-fuzz --locked --version 0.13.2
+host=$(rustc -vV | sed -n 's/^host: //p')
+# --target even though it is the host: then RUSTFLAGS reach only the target's crates, not build
+# scripts and proc macros (which would fail to link against libFuzzer's counters).
+export RUSTFLAGS="-Cpasses=sancov-module -Cllvm-args=-sanitizer-coverage-level=4 \
+-Cllvm-args=-sanitizer-coverage-inline-8bit-counters -Cllvm-args=-sanitizer-coverage-pc-table \
+-Cllvm-args=-sanitizer-coverage-trace-compares --cfg fuzzing \
+-Cllvm-args=-simplifycfg-branch-fold-threshold=0 -Cllvm-args=-sanitizer-coverage-stack-depth"
+if [ "$profile" = release ]; then
+    # cargo-fuzz's release build: one codegen unit (sancov defeats ThinLTO), debug assertions.
+    RUSTFLAGS+=" -Ccodegen-units=1 -Cdebug-assertions -Coverflow-checks"
 fi
+bin_dir=$CARGO_TARGET_DIR/$host/$profile
 
 all_targets=(cdr_decode urdf params_file fit_csv pipeline rcl_params)
 read -r -a targets <<<"${HODYN_FUZZ_TARGETS:-${all_targets[*]}}"
@@ -38,12 +47,19 @@ seed_dirs() {
     esac
 }
 
+# libfuzzer-sys compiles libFuzzer (C++) in its build script.
+if ! command -v "${CXX:-c++}" >/dev/null 2>&1; then
+    echo "fuzz: no C++ compiler (${CXX:-c++}) for libFuzzer; install g++ or set CXX" >&2
+    exit 1
+fi
+
 total_start=$(date +%s)
-echo "== fuzz: building ${targets[*]} (cargo fuzz, ${build_flags[*]})"
+echo "== fuzz: building ${targets[*]} (cargo, profile $profile, $CARGO_TARGET_DIR)"
 build_start=$(date +%s)
-for target in "${targets[@]}"; do
-    cargo fuzz build "${build_flags[@]}" "$target"
-done
+bin_args=()
+for target in "${targets[@]}"; do bin_args+=(--bin "$target"); done
+cargo build --manifest-path fuzz/Cargo.toml --locked --target "$host" --profile "$profile" \
+    "${bin_args[@]}"
 build_seconds=$(($(date +%s) - build_start))
 echo "fuzz: build took ${build_seconds} s"
 
@@ -57,10 +73,9 @@ for target in "${targets[@]}"; do
     echo "== fuzz: $target for ${seconds} s"
     set +e
     # -timeout: one input taking over 10 s is a finding (a hang), not something to wait out.
-    cargo fuzz run "${build_flags[@]}" "$target" \
-        "$work" "fuzz/corpus/$target" "${seeds[@]}" -- \
-        -max_total_time="$seconds" -timeout=10 -rss_limit_mb=2048 \
-        -artifact_prefix="$artifacts" -print_final_stats=1 >"$log" 2>&1
+    "$bin_dir/$target" -max_total_time="$seconds" -timeout=10 -rss_limit_mb=2048 \
+        -artifact_prefix="$artifacts" -print_final_stats=1 \
+        "$work" "fuzz/corpus/$target" "${seeds[@]}" >"$log" 2>&1
     status=$?
     set -e
     execs=$(sed -n 's/^stat::number_of_executed_units: *//p' "$log" | tail -1)
@@ -75,7 +90,9 @@ for target in "${targets[@]}"; do
         grep -A3 'panicked at' "$log" | head -8 || true
         reproducer=$(sed -n 's/.*Test unit written to \(.*\)$/\1/p' "$log" | tail -1)
         echo "fuzz: $target FAILED; reproducer: ${reproducer:-none written (see $log)}"
-        [ -n "$reproducer" ] && echo "fuzz:   replay with: RUSTC_BOOTSTRAP=1 cargo fuzz run ${build_flags[*]} $target $reproducer"
+        if [ -n "$reproducer" ]; then
+            echo "fuzz:   replay with: $bin_dir/$target $reproducer"
+        fi
         echo "fuzz:   full log: $log"
     fi
 done

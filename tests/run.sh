@@ -7,13 +7,14 @@ cd "$(dirname "$0")/.."
 echo "== cargo test (release, locked)"
 cargo test --release --locked
 
-# The fuzz targets' instrumented build costs ~8 min cold on 2 cores, which would push the suite
-# past its 20-minute budget; it runs when asked (HODYN_FUZZ=1), see README "Fuzzing".
-if [ "${HODYN_FUZZ:-0}" = 1 ]; then
-    echo "== fuzzing (tests/fuzz.sh: every cargo-fuzz target, HODYN_FUZZ_SECONDS each, default 20)"
-    tests/fuzz.sh
+# Bounded fuzzing of every target (README "Fuzzing"): a cold build of ~3-5 min on 2 cores
+# (own target dir, fuzz/target) plus HODYN_FUZZ_SECONDS per target (default 20).
+# HODYN_FUZZ=0 skips it.
+if [ "${HODYN_FUZZ:-1}" = 0 ]; then
+    echo "== fuzzing SKIPPED (HODYN_FUZZ=0)"
 else
-    echo "== fuzzing skipped (set HODYN_FUZZ=1 to build and run every cargo-fuzz target)"
+    echo "== fuzzing (tests/fuzz.sh: every libFuzzer target, ${HODYN_FUZZ_SECONDS:-20} s each)"
+    tests/fuzz.sh
 fi
 
 if [ -x tests/interop/run.sh ]; then
