@@ -153,6 +153,12 @@ pub const PARAMETERS: &[ParameterSpec] = &[
         read_only: false,
     },
     ParameterSpec {
+        name: "input.max_abs_acceleration",
+        default: || ParameterValue::Double(1e6),
+        description: "samples with |acceleration| above this (rad/s^2 or m/s^2) are rejected as out_of_range",
+        read_only: true,
+    },
+    ParameterSpec {
         name: "output.rate_hz",
         default: || ParameterValue::Double(0.0),
         description: "0: one output per input sample; > 0: outputs on a fixed time grid at this rate",
@@ -217,6 +223,8 @@ pub struct HodynConfig {
     pub initial_velocity: Vec<f64>,
     pub input_qos: InputQos,
     pub input_max_gap_s: f64,
+    /// Bound on |sample| (rad/s² or m/s²); beyond it a sample is rejected (`out_of_range`).
+    pub input_max_abs_acceleration: f64,
     pub output_rate_hz: f64,
     pub record_path: String,
 }
@@ -436,6 +444,10 @@ impl HodynConfig {
             initial_velocity,
             input_qos,
             input_max_gap_s: positive("input.max_gap", double("input.max_gap")?)?,
+            input_max_abs_acceleration: positive(
+                "input.max_abs_acceleration",
+                double("input.max_abs_acceleration")?,
+            )?,
             output_rate_hz,
             record_path: string("record.path")?,
         })

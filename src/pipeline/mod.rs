@@ -22,6 +22,7 @@
 //! # Validation and gaps
 //! A sample is rejected (and counted by [`Rejection::reason`]) if its stamp is invalid, its joints
 //! do not map onto the tracked ones ([`validate::map_joints`]; another order is fine), a value is
+//! beyond `input.max_abs_acceleration` (`out_of_range`) or
 //! not finite, or its stamp is not after the previous accepted one. A rejected sample changes
 //! nothing else: the outputs equal those of the stream without it.
 //!
@@ -373,6 +374,7 @@ impl Pipeline {
                 &input.name,
                 &input.name,
                 &input.acceleration,
+                self.config.input_max_abs_acceleration,
                 &mut self.order,
             )?;
             self.adopt_joints(input.name.clone());
@@ -381,6 +383,7 @@ impl Pipeline {
             &self.joints,
             &input.name,
             &input.acceleration,
+            self.config.input_max_abs_acceleration,
             &mut self.order,
         )?;
         if let Some(previous_ns) = self.last_stamp_ns

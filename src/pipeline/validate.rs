@@ -20,6 +20,13 @@ pub enum Rejection {
     MissingJoint { joint: String },
     /// NaN or ±Inf.
     NonFinite { joint: String, value: f64 },
+    /// Finite but beyond `input.max_abs_acceleration`: no joint accelerates like that, and the
+    /// fit's higher derivatives (÷ spacing³) and the energies (squares of them) would overflow.
+    OutOfRange {
+        joint: String,
+        value: f64,
+        limit: f64,
+    },
     /// The stamp is not after the previous accepted sample's.
     StampNotIncreasing { stamp_ns: i64, previous_ns: i64 },
     /// A stamp that jumps further ahead than `input.max_gap` and is contradicted by the next
@@ -45,6 +52,7 @@ impl Rejection {
             Rejection::UnknownJoint { .. } => "unknown_joint",
             Rejection::MissingJoint { .. } => "missing_joint",
             Rejection::NonFinite { .. } => "non_finite",
+            Rejection::OutOfRange { .. } => "out_of_range",
             Rejection::StampNotIncreasing { .. } => "stamp_not_increasing",
             Rejection::StampOutlier { .. } => "stamp_outlier",
             Rejection::InvalidStamp { .. } => "invalid_stamp",
@@ -54,13 +62,14 @@ impl Rejection {
     }
 
     /// Every reason, for counters that report zeros too.
-    pub const REASONS: [&'static str; 11] = [
+    pub const REASONS: [&'static str; 12] = [
         "length_mismatch",
         "empty",
         "duplicate_joint",
         "unknown_joint",
         "missing_joint",
         "non_finite",
+        "out_of_range",
         "stamp_not_increasing",
         "stamp_outlier",
         "invalid_stamp",
@@ -91,6 +100,14 @@ impl fmt::Display for Rejection {
             Rejection::NonFinite { joint, value } => {
                 write!(f, "acceleration of `{joint}` is {value}")
             }
+            Rejection::OutOfRange {
+                joint,
+                value,
+                limit,
+            } => write!(
+                f,
+                "acceleration of `{joint}` is {value:e}, beyond input.max_abs_acceleration {limit:e}"
+            ),
             Rejection::StampNotIncreasing {
                 stamp_ns,
                 previous_ns,
@@ -139,11 +156,13 @@ pub fn stamp_ns(sec: i32, nanosec: u32) -> Result<i64, Rejection> {
 }
 
 /// Maps a message's joint order onto the tracked order: `order[k]` is the index in the message
-/// of tracked joint k. Reuses `order`'s allocation. `tracked` must hold distinct names.
+/// of tracked joint k. Reuses `order`'s allocation. `tracked` must hold distinct names. Values
+/// must be finite and within ±`max_abs` (`input.max_abs_acceleration`).
 pub fn map_joints(
     tracked: &[String],
     names: &[String],
     values: &[f64],
+    max_abs: f64,
     order: &mut Vec<usize>,
 ) -> Result<(), Rejection> {
     if names.len() != values.len() {
@@ -160,7 +179,7 @@ pub fn map_joints(
     if names == tracked {
         order.clear();
         order.extend(0..names.len());
-        return check_finite(names, values, order);
+        return check_values(names, values, max_abs, order);
     }
     for (i, name) in names.iter().enumerate() {
         if names[..i].contains(name) {
@@ -192,15 +211,28 @@ pub fn map_joints(
             }
         }
     }
-    check_finite(names, values, order)
+    check_values(names, values, max_abs, order)
 }
 
-fn check_finite(names: &[String], values: &[f64], order: &[usize]) -> Result<(), Rejection> {
+fn check_values(
+    names: &[String],
+    values: &[f64],
+    max_abs: f64,
+    order: &[usize],
+) -> Result<(), Rejection> {
     for &i in order {
-        if !values[i].is_finite() {
+        let value = values[i];
+        if !value.is_finite() {
             return Err(Rejection::NonFinite {
                 joint: names[i].clone(),
-                value: values[i],
+                value,
+            });
+        }
+        if value.abs() > max_abs {
+            return Err(Rejection::OutOfRange {
+                joint: names[i].clone(),
+                value,
+                limit: max_abs,
             });
         }
     }
@@ -220,7 +252,7 @@ mod tests {
         let tracked = names(&["a", "b"]);
         let mut order = Vec::new();
         let check = |n: &[&str], v: &[f64], order: &mut Vec<usize>| {
-            map_joints(&tracked, &names(n), v, order)
+            map_joints(&tracked, &names(n), v, 1e6, order)
         };
         assert_eq!(check(&["a", "b"], &[1.0, 2.0], &mut order), Ok(()));
         assert_eq!(order, [0, 1]);
@@ -254,6 +286,13 @@ mod tests {
             assert_eq!(joint, "a");
             assert_eq!(value.to_bits(), bad.to_bits());
         }
+        for absurd in [f64::MAX, -1e300, 1e6 * (1.0 + f64::EPSILON)] {
+            let err = check(&["a", "b"], &[1.0, absurd], &mut order).unwrap_err();
+            assert_eq!(err.reason(), "out_of_range", "{absurd}");
+            assert!(err.to_string().contains("`b`"), "{err}");
+        }
+        // The bound itself is accepted (|a| ≤ limit).
+        assert_eq!(check(&["a", "b"], &[-1e6, 1e6], &mut order), Ok(()));
         assert_eq!(
             stamp_ns(-1, 0).map_err(|r| r.reason()),
             Err("invalid_stamp")
@@ -279,6 +318,11 @@ mod tests {
             Rejection::NonFinite {
                 joint: "a".into(),
                 value: f64::NAN,
+            },
+            Rejection::OutOfRange {
+                joint: "a".into(),
+                value: 1e300,
+                limit: 1e6,
             },
             Rejection::StampNotIncreasing {
                 stamp_ns: 1,
