@@ -71,6 +71,8 @@ pub trait Core: Send {
     fn diagnostic_status(&self) -> DiagnosticStatus;
     /// A new `input.max_gap` (s) while running.
     fn set_max_gap(&mut self, max_gap_s: f64) -> Result<(), String>;
+    /// Counts an input sample that could not be decoded.
+    fn reject_malformed(&mut self, _message: &str) {}
 }
 
 /// Builds the core once the configuration and the robot model (if any) are known.
@@ -604,7 +606,16 @@ pub async fn run(
                 let (msg, _info) = match sample {
                     Ok(m) => m,
                     Err(e) => {
-                        rosout!(node, LogLevel::Warn, "{input_topic_name}: unreadable sample: {e:?}");
+                        // Undecodable (truncated, wrong encapsulation): counted as malformed_cdr
+                        // and warned like any rejection (rate-limited).
+                        received += 1;
+                        rejected += 1;
+                        if let Some(c) = core.as_mut() {
+                            c.reject_malformed(&format!("{e:?}"));
+                        }
+                        if rejected <= 5 || rejected.is_power_of_two() {
+                            rosout!(node, LogLevel::Warn, "{input_topic_name}: sample rejected ({rejected} so far): undecodable: {e:?}");
+                        }
                         continue;
                     }
                 };

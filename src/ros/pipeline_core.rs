@@ -16,7 +16,14 @@ impl Core for Pipeline {
     fn process(&mut self, input: &JointAccelerations, out: &mut Vec<Output>) -> Result<(), String> {
         let result = Pipeline::process(self, input, out).map_err(|r| r.to_string());
         if let Some(deferred) = self.take_deferred_rejection() {
-            tracing::warn!("an earlier sample was rejected: {deferred}");
+            // Rate-limited like the node's other rejection warnings.
+            let n = self.counters().rejected_by(deferred.reason());
+            if n <= 5 || n.is_power_of_two() {
+                tracing::warn!(
+                    "an earlier sample was rejected ({n} {} so far): {deferred}",
+                    deferred.reason()
+                );
+            }
         }
         result
     }
@@ -43,6 +50,10 @@ impl Core for Pipeline {
 
     fn set_max_gap(&mut self, max_gap_s: f64) -> Result<(), String> {
         Pipeline::set_max_gap(self, max_gap_s).map_err(|e| e.to_string())
+    }
+
+    fn reject_malformed(&mut self, message: &str) {
+        Pipeline::reject_malformed(self, message);
     }
 }
 
