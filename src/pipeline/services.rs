@@ -4,7 +4,8 @@
 //! Reply size: a reply must stay below DDS fragmentation trouble (DESIGN.md §5: samples over
 //! 64 KB have had bugs), so a request whose reply would exceed [`MAX_REPLY_BYTES`] of CDR is
 //! refused; [`Pipeline::reply_limits`] says how many stamps / segments that allows for the
-//! tracked joints (the 7-joint fixture arm with a model: 51 stamps, 702 segments).
+//! tracked joints (the 7-joint fixture arm with a model: 50–51 stamps, depending on the
+//! frame_id length, and 702 segments).
 
 use super::{Output, Pipeline, messages};
 use crate::msgs::builtin_interfaces::msg::Time;
