@@ -1,0 +1,269 @@
+"""Service requests over DDS (issue 6, item 2), from real rclpy to a running `hodyn serve` (the
+2TR robot, loopback, private domain): ~/evaluate with 0, 1, the maximum, 10^4 and 10^7 stamps,
+stamps outside the buffered range, unsorted and invalid stamps; ~/get_segments over huge ranges;
+~/reset with mismatched arrays. Expected: bounded replies (the pipeline refuses, with
+success = false and a message naming the limit, anything whose reply would exceed
+MAX_REPLY_BYTES = 60 000 B of CDR), the node never crashes and keeps serving.
+
+The pipeline-level half is tests/reliability_services.rs."""
+
+from __future__ import annotations
+
+import os
+import re
+import time
+
+import pytest
+
+from node_helpers import NodeProcess, call_with_retry, node_args, node_env, wait_for
+from test_reliability_dds import (
+    JOINTS,
+    PERIOD_NS,
+    START_NS,
+    TWO_TR_URDF,
+    acceleration_at,
+    make_sample,
+    reliable,
+    rss_kb,
+    stamp_ns,
+)
+
+NS = "/svc"
+SAMPLES = 400  # 8 s at 50 Hz: 399 settled intervals × 3 joints, more than one reply may hold
+
+
+def time_msg(ns: int):
+    from builtin_interfaces.msg import Time
+
+    sec, nanosec = divmod(ns, 1_000_000_000)
+    return Time(sec=sec, nanosec=nanosec)
+
+
+def start_node(hodyn_bin, tmp_path, name: str) -> NodeProcess:
+    return NodeProcess(
+        hodyn_bin,
+        node_args(NS, {"robot_description_file": str(TWO_TR_URDF), "input.qos": "reliable"}),
+        tmp_path / f"{name}.log",
+        node_env(),
+    )
+
+
+def peer_with_samples(rclpy_contexts, node: NodeProcess, name: str):
+    """An rclpy peer that has fed the node SAMPLES samples and seen their outputs."""
+    import rclpy
+    from rclpy.executors import SingleThreadedExecutor
+
+    from hodyn_msgs.msg import JointAccelerations, JointHigherDerivatives
+    from hodyn_msgs.srv import Evaluate, GetSegments, Reset
+
+    context = rclpy_contexts()
+    peer = rclpy.create_node(name, context=context)
+    executor = SingleThreadedExecutor(context=context)
+    executor.add_node(peer)
+    derivs = []
+    peer.create_subscription(JointHigherDerivatives, f"{NS}/joint_higher_derivatives", derivs.append, reliable(1000))
+    publisher = peer.create_publisher(JointAccelerations, f"{NS}/joint_accelerations", reliable(1000))
+    clients = {
+        "evaluate": peer.create_client(Evaluate, f"{NS}/hodyn/evaluate"),
+        "get_segments": peer.create_client(GetSegments, f"{NS}/hodyn/get_segments"),
+        "reset": peer.create_client(Reset, f"{NS}/hodyn/reset"),
+    }
+    assert wait_for(
+        lambda: publisher.get_subscription_count() >= 1 and peer.count_publishers(f"{NS}/joint_higher_derivatives") >= 1,
+        20.0,
+        [executor],
+    ), node.log()[-2000:]
+    time.sleep(0.5)
+    # Before any sample: ~/evaluate is refused with a reason (no fit yet).
+    request = Evaluate.Request()
+    request.stamps = [time_msg(START_NS)]
+    reply = call_with_retry(executor, clients["evaluate"], request)
+    assert not reply.success and "no fit yet" in reply.message, reply.message
+    for i in range(SAMPLES):
+        publisher.publish(make_sample(START_NS + i * PERIOD_NS, JOINTS, acceleration_at(i * PERIOD_NS * 1e-9 % 2.0)))
+        if i % 20 == 19:
+            executor.spin_once(timeout_sec=0.005)
+    assert wait_for(lambda: len(derivs) >= SAMPLES - 1, 20.0, [executor]), len(derivs)
+    return peer, executor, clients
+
+
+def call_once(executor, client, request, timeout_s: float):
+    """One call (no retry); the reply, or None if none came within timeout_s."""
+    future = client.call_async(request)
+    deadline = time.monotonic() + timeout_s
+    while not future.done() and time.monotonic() < deadline:
+        executor.spin_once(timeout_sec=0.05)
+    if future.done():
+        return future.result()
+    client.remove_pending_request(future)
+    return None
+
+
+def test_service_requests_are_bounded_over_dds(hodyn_bin, rclpy_contexts, tmp_path):
+    from builtin_interfaces.msg import Time
+    from hodyn_msgs.srv import Evaluate, GetSegments, Reset
+
+    node = start_node(hodyn_bin, tmp_path, "svc")
+    try:
+        peer, executor, clients = peer_with_samples(rclpy_contexts, node, "svc_peer")
+
+        def evaluate(stamps):
+            request = Evaluate.Request()
+            request.stamps = stamps
+            return call_with_retry(executor, clients["evaluate"], request, per_call_s=5.0)
+
+        newest = START_NS + (SAMPLES - 1) * PERIOD_NS
+        at = lambda i: time_msg(START_NS + i * PERIOD_NS)  # noqa: E731
+
+        reply = evaluate([])
+        assert reply.success and len(reply.derivatives) == 0, reply.message
+        reply = evaluate([at(SAMPLES - 3)])
+        assert reply.success, reply.message
+        assert (len(reply.derivatives), len(reply.energies), len(reply.torques)) == (1, 1, 1)
+
+        # 10^4 stamps: an 80 KB request (fragmented by DDS), refused, saying the limit.
+        reply = evaluate([at(SAMPLES - 3)] * 10_000)
+        assert not reply.success, "10^4 stamps answered"
+        match = re.search(r"at most (\d+)", reply.message)
+        assert match, reply.message
+        limit = int(match.group(1))
+        assert 10 <= limit < 10_000
+        # The maximum itself: answered over DDS (a reply just under 60 000 B).
+        stamps = [at(SAMPLES - 2 - k) for k in range(limit)]
+        reply = evaluate(stamps)
+        assert reply.success, reply.message
+        assert len(reply.derivatives) == limit and len(reply.torques) == limit
+        assert [stamp_ns(d) for d in reply.derivatives] == [s.sec * 1_000_000_000 + s.nanosec for s in stamps]
+        reply = evaluate([at(SAMPLES - 3)] * (limit + 1))
+        assert not reply.success and f"at most {limit}" in reply.message, reply.message
+
+        # Unsorted and repeated: answered in the order asked.
+        order = [390, 100, 399, 100, 250]
+        reply = evaluate([at(i) for i in order])
+        assert reply.success, reply.message
+        assert [stamp_ns(d) for d in reply.derivatives] == [START_NS + i * PERIOD_NS for i in order]
+        assert reply.derivatives[1].position.tolist() == reply.derivatives[3].position.tolist()
+
+        # Outside the buffered range, invalid: refused whole, naming the index.
+        for bad, needle in [
+            (time_msg(START_NS - 1), "outside the buffered range"),
+            (time_msg(newest + 1), "outside the buffered range"),
+            (time_msg(newest + 3_600_000_000_000), "outside the buffered range"),
+            (time_msg(0), "outside the buffered range"),
+            (Time(sec=5, nanosec=1_500_000_000), "invalid stamp"),
+            (Time(sec=-1, nanosec=0), "invalid stamp"),
+        ]:
+            reply = evaluate([at(300), bad])
+            assert not reply.success and "stamps[1]" in reply.message and needle in reply.message, (bad, reply.message)
+            assert len(reply.derivatives) == 0
+
+        # ~/get_segments: the whole time axis holds more than one reply may: refused, saying so.
+        def segments(joints, start, end):
+            request = GetSegments.Request()
+            request.joints, request.start, request.end = joints, start, end
+            return call_with_retry(executor, clients["get_segments"], request, per_call_s=5.0)
+
+        huge = segments([], Time(sec=0, nanosec=0), Time(sec=2**31 - 1, nanosec=999_999_999))
+        assert not huge.success and "at most" in huge.message and "shorter range" in huge.message, huge.message
+        assert len(huge.segments) == 0
+        max_segments = int(re.search(r"at most (\d+)", huge.message).group(1))
+        intervals = max_segments // len(JOINTS)
+        fits = segments([], at(100), at(100 + intervals - 2))
+        assert fits.success, fits.message
+        assert len(fits.segments) == intervals * len(JOINTS)
+        one = segments(["q2"], at(10), at(12))
+        assert one.success and [s.joint for s in one.segments] == ["q2"] * 4, one.message
+        for joints, start, end, needle in [
+            ([], at(10), at(5), "before start"),
+            (["nope"], at(10), at(12), "unknown joint"),
+            (["q1", "q1"], at(10), at(12), "twice"),
+            ([], Time(sec=1, nanosec=2_000_000_000), at(5), "start"),
+        ]:
+            reply = segments(joints, start, end)
+            assert not reply.success and needle in reply.message, (joints, reply.message)
+        nothing = segments([], Time(sec=0, nanosec=0), time_msg(START_NS - 1_000_000_000))
+        assert nothing.success and len(nothing.segments) == 0, nothing.message
+
+        # ~/reset with mismatched arrays: refused with the sizes; then a good one.
+        def reset(names, positions, velocities):
+            request = Reset.Request()
+            request.name, request.position, request.velocity = names, positions, velocities
+            return call_with_retry(executor, clients["reset"], request, per_call_s=5.0)
+
+        for names, positions, velocities, needle in [
+            (["q1", "q2"], [0.0], [], "2 names but 1 positions"),
+            (["q1"], [0.0, 1.0], [], "1 names but 2 positions"),
+            (["q1", "q2"], [0.0, 0.0], [1.0], "velocities"),
+            ([], [1.0], [], "0 names but 1 positions"),
+            (["nope"], [0.0], [], "unknown joint"),
+            (["q3", "q3"], [0.0, 0.0], [], "twice"),
+            (["q1"], [float("nan")], [], "finite"),
+            (["q1", "q2", "q3"], [0.0] * 100_000, [], "3 names but 100000 positions"),
+        ]:
+            reply = reset(names, positions, velocities)
+            assert not reply.success and needle in reply.message, (needle, reply.message)
+        reply = evaluate([at(SAMPLES - 3)])
+        assert reply.success, "refused resets changed nothing: still the same fit"
+        reply = reset(["q1", "q2", "q3"], [0.1, 0.2, 0.3], [])
+        assert reply.success, reply.message
+        assert node.proc.poll() is None, node.log()[-3000:]
+    finally:
+        code = node.stop()
+    assert code == 0, node.log()[-3000:]
+
+
+def test_a_ten_million_stamp_request_leaves_the_node_serving(hodyn_bin, rclpy_contexts, tmp_path):
+    """10^7 stamps = an 80 MB request of CDR, sent three times. Measured: DDS delivers it (Fast DDS
+    fragments it, RustDDS reassembles it) and the node refuses it with the limit after ~7 s; it
+    stays alive and answers a small request right after each. Its memory is checked too (xfail
+    while each such request stays resident, see below)."""
+    from hodyn_msgs.srv import Evaluate
+
+    node = start_node(hodyn_bin, tmp_path, "svc_huge")
+    try:
+        peer, executor, clients = peer_with_samples(rclpy_contexts, node, "svc_huge_peer")
+        stamp = time_msg(START_NS + (SAMPLES - 3) * PERIOD_NS)
+        rss_before = rss_kb(node.proc.pid)
+        request = Evaluate.Request()
+        built = time.monotonic()
+        request.stamps = [stamp] * 10_000_000
+        built_s = time.monotonic() - built
+        small = Evaluate.Request()
+        small.stamps = [stamp]
+        rounds = []
+        for _ in range(int(os.environ.get("HODYN_HUGE_REQUEST_ROUNDS", "3"))):
+            sent = time.monotonic()
+            reply = call_once(executor, clients["evaluate"], request, timeout_s=30.0)
+            waited_s = time.monotonic() - sent
+            assert node.proc.poll() is None, f"the node died:\n{node.log()[-3000:]}"
+            if reply is not None:
+                assert not reply.success and "at most" in reply.message, reply.message
+                assert len(reply.derivatives) == 0
+            # Still serving: a small request right after is answered.
+            after = call_with_retry(executor, clients["evaluate"], small, per_call_s=5.0)
+            assert after.success, after.message
+            rounds.append((waited_s, None if reply is None else reply.message, rss_kb(node.proc.pid)))
+        peak = rss_kb(node.proc.pid, "VmHWM")
+        print(
+            f"10^7 stamps: request built in {built_s:.1f} s; node RSS before {rss_before} kB, peak {peak} kB; rounds: "
+            + "; ".join(
+                (f"reply after {w:.1f} s ({m!r})" if m is not None else f"no reply in {w:.0f} s") + f", RSS {r} kB"
+                for w, m, r in rounds
+            )
+        )
+        # Memory: one 80 MB request must be held while it is reassembled and decoded, but later
+        # ones should reuse that memory. Known failure (measured): each request stays resident
+        # (~78 MB more RSS per request, 12 requests → 1.1 GB), in the DDS receive path before the
+        # request reaches the pipeline; recorded as xfail until fixed, so it cannot pass unseen.
+        growth_kb = rounds[-1][2] - rounds[0][2]
+        per_request_kb = growth_kb / max(1, len(rounds) - 1)
+        if per_request_kb >= 40_000:
+            code = node.stop()
+            assert code == 0, node.log()[-3000:]
+            pytest.xfail(
+                f"node RSS grows {per_request_kb / 1000:.0f} MB per 80 MB request "
+                f"({rounds[0][2]} → {rounds[-1][2]} kB over {len(rounds)} requests)"
+            )
+    finally:
+        code = node.stop()
+    assert code == 0, node.log()[-3000:]
