@@ -97,6 +97,14 @@ pub enum PipelineError {
     InitialWithoutJoints,
     #[error("parameter `input.max_gap` must be positive and finite, got {0}")]
     MaxGap(f64),
+    #[error(
+        "the new robot model's movable joints {model:?} do not match the tracked joints \
+         {tracked:?} (same names, any order)"
+    )]
+    ModelJoints {
+        tracked: Vec<String>,
+        model: Vec<String>,
+    },
 }
 
 /// One output message of the pipeline.
@@ -296,6 +304,26 @@ impl Pipeline {
     /// Whether a robot model is loaded (else spline-only).
     pub fn has_model(&self) -> bool {
         self.robot.is_some()
+    }
+
+    /// Replaces the robot model while running (a new robot description): every output built
+    /// after this call — including those of the knots still held back by the lag — uses the new
+    /// model; the spline fit (kinematics only) is untouched. The model must have exactly the
+    /// tracked joints (any order); otherwise nothing changes. Before the joints are known the
+    /// model's joints become the tracked ones.
+    pub fn set_model(&mut self, model: Model) -> Result<(), PipelineError> {
+        let tracked = if self.joints.is_empty() {
+            model.joint_names().to_vec()
+        } else {
+            self.joints.clone()
+        };
+        let robot = Robot::new(model, &tracked)
+            .map_err(|(tracked, model)| PipelineError::ModelJoints { tracked, model })?;
+        if self.joints.is_empty() {
+            self.adopt_joints(tracked);
+        }
+        self.robot = Some(robot);
+        Ok(())
     }
 
     /// Changes `input.max_gap` (the one parameter the live node may change while running); it

@@ -71,6 +71,11 @@ pub trait Core: Send {
     fn diagnostic_status(&self) -> DiagnosticStatus;
     /// A new `input.max_gap` (s) while running.
     fn set_max_gap(&mut self, max_gap_s: f64) -> Result<(), String>;
+    /// A new robot model while running, applied from the next sample on; on error (e.g. other
+    /// joints) the old model stays and the error is the reason.
+    fn set_model(&mut self, _model: Model) -> Result<(), String> {
+        Err("this processing core cannot change its robot model while running".into())
+    }
 }
 
 /// Builds the core once the configuration and the robot model (if any) are known.
@@ -509,7 +514,8 @@ pub async fn run(
     let recorder = if config.record_path.is_empty() {
         None
     } else {
-        let rec = Recorder::start(std::path::Path::new(&config.record_path))?;
+        // A path that cannot be written stops the recording, not the node (see recorder.rs).
+        let rec = Recorder::start(std::path::Path::new(&config.record_path));
         let input_bag_qos = match config.input_qos {
             InputQos::SensorData => BagQos::SENSOR_DATA,
             InputQos::Reliable => BagQos::RELIABLE,
@@ -521,7 +527,14 @@ pub async fn run(
         rec.add_topic::<JointState>(&outputs.names[3], BagQos::RELIABLE);
         rec.add_topic::<SegmentArray>(&outputs.names[4], BagQos::RELIABLE);
         rec.add_topic::<DiagnosticArray>(&outputs.names[5], BagQos::RELIABLE);
-        rosout!(node, LogLevel::Info, "recording to {}", config.record_path);
+        match rec.stats().failure() {
+            None => rosout!(node, LogLevel::Info, "recording to {}", config.record_path),
+            Some(failure) => rosout!(
+                node,
+                LogLevel::Error,
+                "recording stopped, outputs continue: {failure}"
+            ),
+        }
         Some(rec)
     };
     let input_topic_name = resolver.resolve(topics::INPUT);
@@ -564,6 +577,13 @@ pub async fn run(
     let mut received_at_last_report: u64 = 0;
     let mut last_report = Instant::now();
     let mut said_spline_only = false;
+    // Robot descriptions applied after the first (on the topic) and the last one refused.
+    let mut model_changes: u64 = 0;
+    let mut model_rejection: Option<String> = None;
+    // Said at start-up when the file could not be created.
+    let mut said_recording_failure = recorder
+        .as_ref()
+        .is_some_and(|r| r.stats().failure().is_some());
     let live = options.live.clone();
 
     let ensure_core = |core: &mut Option<Box<dyn Core>>,
@@ -750,15 +770,28 @@ pub async fn run(
             }
             description = next_opt(&mut description_stream) => {
                 if let Some(Ok((msg, _))) = description {
-                    if core.is_none() {
-                        model_text = Some((topics::ROBOT_DESCRIPTION.to_owned(), msg.data));
-                        core = Some(build_core(model_text.as_ref(), &config)?);
-                        rosout!(node, LogLevel::Info, "robot model from {}", topics::ROBOT_DESCRIPTION);
-                    } else if model_text.is_none() {
-                        rosout!(node, LogLevel::Warn, "{} arrived after the first sample: ignored (spline-only for this run)", topics::ROBOT_DESCRIPTION);
+                    // Latched: a late joiner or a republish delivers the same text again.
+                    let unchanged = model_text.as_ref().is_some_and(|(_, text)| *text == msg.data);
+                    if !unchanged {
+                        let outcome = apply_description(&msg.data, &config, &mut core, &build_core);
+                        match outcome {
+                            Ok(()) => {
+                                let first = model_text.is_none();
+                                model_text = Some((topics::ROBOT_DESCRIPTION.to_owned(), msg.data));
+                                model_rejection = None;
+                                if first && received == 0 {
+                                    rosout!(node, LogLevel::Info, "robot model from {}", topics::ROBOT_DESCRIPTION);
+                                } else {
+                                    model_changes += 1;
+                                    rosout!(node, LogLevel::Info, "robot model changed ({}): applied from the next sample on (the last one applied to the old model was stamped {} ns)", topics::ROBOT_DESCRIPTION, last_input_log_ns);
+                                }
+                            }
+                            Err(reason) => {
+                                rosout!(node, LogLevel::Error, "{} rejected, {}: {reason}", topics::ROBOT_DESCRIPTION, if model_text.is_some() { "the old model stays" } else { "no model" });
+                                model_rejection = Some(reason);
+                            }
+                        }
                     }
-                    // Nothing more to learn from this topic.
-                    description_stream = None;
                 }
             }
             _ = diagnostics_timer.tick() => {
@@ -782,19 +815,40 @@ pub async fn run(
                     kv("publish_errors", outputs.errors),
                     kv("model", if core.is_none() { "pending".to_owned() } else if model_text.is_some() { "loaded".to_owned() } else { "spline-only".to_owned() }),
                 ];
+                if let Some((source, _)) = &model_text {
+                    values.push(kv("model_source", source));
+                }
+                values.push(kv("model_changes", model_changes));
+                if let Some(reason) = &model_rejection {
+                    values.push(kv("model_rejected", reason));
+                }
+                let mut recording_failure = None;
                 match &recorder {
                     Some(rec) => {
                         let s = rec.stats();
                         values.push(kv("recording", rec.path().display()));
                         values.push(kv("recorded", s.written.load(std::sync::atomic::Ordering::Relaxed)));
                         values.push(kv("recording_dropped", s.dropped.load(std::sync::atomic::Ordering::Relaxed)));
+                        if let Some(failure) = s.failure() {
+                            values.push(kv("recording_error", failure));
+                            if !said_recording_failure {
+                                said_recording_failure = true;
+                                rosout!(node, LogLevel::Error, "recording stopped, outputs continue: {failure}");
+                            }
+                            recording_failure = Some(failure.to_owned());
+                        }
                     }
                     None => values.push(kv("recording", "off")),
                 }
+                let state = if received == 0 { "waiting for samples" } else { "running" };
                 status.push(DiagnosticStatus {
-                    level: 0,
+                    // ERROR while the recording is stopped by an error (the outputs still flow).
+                    level: if recording_failure.is_some() { 2 } else { 0 },
                     name: format!("hodyn: node {}", resolver.node_fqn()),
-                    message: if received == 0 { "waiting for samples".into() } else { "running".into() },
+                    message: match &recording_failure {
+                        Some(failure) => format!("{state}; recording stopped: {failure}"),
+                        None => state.into(),
+                    },
                     hardware_id: String::new(),
                     values,
                 });
@@ -859,6 +913,32 @@ pub async fn run(
         processing_p50_us: p50,
         processing_p99_us: p99,
     })
+}
+
+/// Builds the core from (source, URDF text) or none (spline-only).
+type BuildCore<'a> =
+    dyn Fn(Option<&(String, String)>, &HodynConfig) -> Result<Box<dyn Core>, NodeError> + 'a;
+
+/// A robot description from the topic: builds the core if there is none yet, else replaces the
+/// running core's model (from its next sample on). Err = the reason it was refused; the core and
+/// its model are then unchanged.
+fn apply_description(
+    urdf: &str,
+    config: &HodynConfig,
+    core: &mut Option<Box<dyn Core>>,
+    build_core: &BuildCore<'_>,
+) -> Result<(), String> {
+    match core {
+        None => {
+            let text = (topics::ROBOT_DESCRIPTION.to_owned(), urdf.to_owned());
+            *core = Some(build_core(Some(&text), config).map_err(|e| e.to_string())?);
+        }
+        Some(core) => {
+            let model = model_from_urdf(urdf, config)?;
+            core.set_model(model)?;
+        }
+    }
+    Ok(())
 }
 
 /// Applies an accepted parameter change to the node, the configuration of a core not built

@@ -44,6 +44,10 @@ impl Core for Pipeline {
     fn set_max_gap(&mut self, max_gap_s: f64) -> Result<(), String> {
         Pipeline::set_max_gap(self, max_gap_s).map_err(|e| e.to_string())
     }
+
+    fn set_model(&mut self, model: Model) -> Result<(), String> {
+        Pipeline::set_model(self, model).map_err(|e| e.to_string())
+    }
 }
 
 /// Builds the pipeline for the node.
