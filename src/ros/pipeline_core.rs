@@ -55,6 +55,10 @@ impl Core for Pipeline {
     fn reject_malformed(&mut self, message: &str) {
         Pipeline::reject_malformed(self, message);
     }
+
+    fn set_model(&mut self, model: Model) -> Result<(), String> {
+        Pipeline::set_model(self, model).map_err(|e| e.to_string())
+    }
 }
 
 /// Builds the pipeline for the node.
