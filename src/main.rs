@@ -6,11 +6,25 @@ mod cli;
 
 /// hodyn — real-time higher-order dynamics for robot arms on ROS 2.
 #[derive(Parser)]
-#[command(name = "hodyn", version, about, long_about = None)]
+#[command(name = "hodyn", version, about, long_about = None, after_help = MAIN_HELP)]
 struct Cli {
     #[command(subcommand)]
     command: Command,
 }
+
+/// The newcomer's path (README "Walkthrough"), shown under `hodyn --help`.
+const MAIN_HELP: &str = "\
+Examples (from the repository root):
+  hodyn demo                                          # live node + simulated sensor, 10 s, records demo.mcap
+  hodyn synth fanuc-rotation --out in.mcap            # a synthetic input recording
+  hodyn replay in.mcap --config launch-configs/fanuc.params.yaml --out out.mcap
+  hodyn plot out.mcap --out figures --urdf robots/fanuc_arm.urdf
+  hodyn fit tests/fixtures/fit/table1.csv --end snap=0 --basis global
+  hodyn serve --config launch-configs/fanuc.params.yaml
+
+`hodyn <command> --help` shows each command's options with an example.
+Logging: RUST_LOG (e.g. RUST_LOG=info or RUST_LOG=hodyn=debug) to stderr; default: errors and warnings.
+Errors: one line on stderr, exit status 2 (replay --expect differences: exit 1).";
 
 #[derive(Subcommand)]
 enum Command {
@@ -34,21 +48,30 @@ enum Command {
 
 fn main() -> ExitCode {
     tracing_subscriber::fmt()
-        // Without RUST_LOG: errors, the live node's own log lines (ros2-client's rosout target),
-        // and not RustDDS's spurious leave_multicast_group errors at shutdown.
+        // Without RUST_LOG: errors, hodyn's own warnings (e.g. a truncated recording), the live
+        // node's own log lines (ros2-client's rosout target), and not RustDDS's spurious
+        // leave_multicast_group errors at shutdown.
         .with_env_filter(
             tracing_subscriber::EnvFilter::try_from_default_env().unwrap_or_else(|_| {
                 tracing_subscriber::EnvFilter::new(
-                    "error,ros2_client::rosout=info,rustdds::network::udp_listener=off",
+                    "error,hodyn=warn,ros2_client::rosout=info,rustdds::network::udp_listener=off",
                 )
             }),
         )
         .with_writer(std::io::stderr)
+        // Colours only for a person at a terminal, not in log files and CI output.
+        .with_ansi(std::io::IsTerminal::is_terminal(&std::io::stderr()))
         .init();
     let cli = match Cli::try_parse() {
         Ok(cli) => cli,
         Err(err) => return usage_error(err),
     };
+    // One line per run at debug level: `RUST_LOG=hodyn=debug` shows it for every subcommand.
+    tracing::debug!(
+        version = env!("CARGO_PKG_VERSION"),
+        "hodyn {}: starting",
+        std::env::args().nth(1).unwrap_or_default()
+    );
     let result: anyhow::Result<ExitCode> = match cli.command {
         Command::Fit(args) => cli::fit::run(&args),
         Command::Dynamics(args) => cli::dynamics::run(args),
@@ -62,10 +85,27 @@ fn main() -> ExitCode {
     match result {
         Ok(code) => code,
         Err(err) => {
-            eprintln!("hodyn: error: {err:#}");
+            eprintln!("hodyn: error: {}", error_line(&err));
             ExitCode::from(2)
         }
     }
+}
+
+/// The error and its causes on one line, `a: b: c`, without repeating a cause that an outer
+/// message already quotes (many library errors embed their source in their own text).
+fn error_line(err: &anyhow::Error) -> String {
+    let mut line = String::new();
+    for cause in err.chain() {
+        let text = cause.to_string();
+        if line.contains(&text) {
+            continue;
+        }
+        if !line.is_empty() {
+            line.push_str(": ");
+        }
+        line.push_str(&text);
+    }
+    line
 }
 
 /// Help and version go to stdout as clap prints them; a usage error becomes one line on
@@ -78,15 +118,25 @@ fn usage_error(err: clap::Error) -> ExitCode {
             ExitCode::SUCCESS
         }
         _ => {
+            // Everything clap says before the usage, on one line: the message, for missing
+            // arguments the indented list of what is missing, and its tips ("a similar argument
+            // exists: '--out'").
             let rendered = err.render().to_string();
-            let first = rendered.lines().next().unwrap_or("invalid arguments");
+            let before_usage: Vec<&str> = rendered
+                .lines()
+                .map(str::trim)
+                .take_while(|line| !line.starts_with("Usage:"))
+                .filter(|line| !line.is_empty() && !line.starts_with("For more information"))
+                .collect();
+            let message = before_usage.join(" ");
+            let message = match message.trim_start_matches("error: ") {
+                "" => "invalid arguments".to_owned(),
+                text => text.replace(" tip: ", "; tip: "),
+            };
             let subcommand = std::env::args().nth(1).filter(|a| !a.starts_with('-'));
             let help =
                 subcommand.map_or("hodyn --help".to_owned(), |s| format!("hodyn {s} --help"));
-            eprintln!(
-                "hodyn: {}; see `{help}`",
-                first.trim_start_matches("error: ")
-            );
+            eprintln!("hodyn: {message}; see `{help}`");
             ExitCode::from(2)
         }
     }

@@ -33,9 +33,18 @@ pub enum DemoRobot {
 
 /// Arguments of `hodyn demo`.
 #[derive(clap::Args, Debug)]
+#[command(after_help = "\
+Loopback only, on a private DDS domain unless ROS_DOMAIN_ID is set (then other ROS 2 tools on that
+domain see /hodyn's topics). Ctrl-C ends it early, with the summary and a complete recording.
+
+Examples:
+  hodyn demo                                                  # 10 s, Fanuc arm, records demo.mcap
+  hodyn demo --seconds 30 --robot two-tr --record two-tr-demo.mcap
+  hodyn replay demo.mcap --config launch-configs/fanuc.params.yaml --out replay.mcap --expect demo.mcap")]
 pub struct DemoArgs {
     /// How long to run (wall clock).
-    #[arg(long, default_value_t = 10.0, value_name = "N")]
+    #[arg(long, default_value_t = 10.0, value_name = "N", allow_negative_numbers = true,
+          value_parser = super::values::positive_seconds)]
     pub seconds: f64,
     /// The simulated robot.
     #[arg(long, value_enum, default_value_t = DemoRobot::Fanuc)]

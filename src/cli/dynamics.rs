@@ -16,6 +16,12 @@ use hodyn::dynamics::{self, Data, ExternalWrench, JointDerivatives, Model, Model
 
 /// Arguments of `hodyn dynamics`.
 #[derive(clap::Args, Debug)]
+#[command(after_help = "\
+Output: one JSON object on stdout: the model's joint order, the efforts Q, Q', Q'' (N·m or N, per
+s, per s²) and the energies E0..E3 (J, J/s², J/s⁴, J/s⁶), total and per link.
+
+Example (from the repository root):
+  hodyn dynamics --urdf robots/two_tr.urdf --state examples/two_tr_state.json")]
 pub struct DynamicsArgs {
     /// Robot description (URDF file). Geometry and meshes are ignored.
     #[arg(long)]

@@ -27,7 +27,11 @@ Defaults: --start jerk=0 (the robot starts at rest, as in the seeds) and --end n
 (assumes nothing about how the recording ends; the live node's default leading edge). The seeds'
 Table 1 uses --start jerk=0 --end snap=0. Not-a-knot needs one extra interval per end
 (both ends not-a-knot: at least 4 samples).
-Coefficients: ascending powers of (t - t0) for --basis local, of t for --basis global.")]
+Coefficients: ascending powers of (t - t0) for --basis local, of t for --basis global.
+
+Examples (from the repository root):
+  hodyn fit tests/fixtures/fit/table1.csv --end snap=0 --basis global   # the seeds' Table 1
+  hodyn fit examples/fanuc_noisy.csv --smoothing auto --json            # noisy samples, smoothed")]
 pub struct FitArgs {
     /// CSV file of acceleration samples.
     pub samples: PathBuf,
@@ -89,9 +93,10 @@ pub fn run(args: &FitArgs) -> anyhow::Result<ExitCode> {
         "global" => Basis::Global,
         other => bail!("--basis \"{other}\": use local or global"),
     };
-    let smoothing: Smoothing = args.smoothing.parse().map_err(|e| {
-        anyhow!("--smoothing: {e}; use off, auto, gcv, lambda=V or a noise level SIGMA")
-    })?;
+    let smoothing: Smoothing = args
+        .smoothing
+        .parse()
+        .map_err(|e| anyhow!("--smoothing: {e}"))?;
     let smoothing_on = smoothing != Smoothing::Off;
     if smoothing_on && (args.start.is_some() || args.end.is_some()) {
         bail!(

@@ -9,3 +9,4 @@ pub mod recover;
 pub mod replay;
 pub mod serve;
 pub mod synth;
+pub mod values;

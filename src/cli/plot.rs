@@ -82,7 +82,10 @@ fn read_recording(path: &Path) -> anyhow::Result<Recording> {
 /// Unit families from --urdf, else from the config's robot_description_file, else none.
 fn joint_units(args: &PlotArgs) -> anyhow::Result<BTreeMap<String, JointUnit>> {
     if let Some(path) = &args.urdf {
-        return Ok(plot::joint_units_from_urdf(path)?);
+        return plot::joint_units_from_urdf(path).with_context(|| {
+            "--urdf: not a readable URDF (give the robot's URDF file, or leave --urdf out: \
+             the axes then say \"rad or m\")"
+        });
     }
     let config = replay::load_config(args.config.as_deref())?;
     if config.robot_description_file.is_empty() {

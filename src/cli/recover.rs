@@ -7,6 +7,13 @@ use anyhow::Context as _;
 
 /// Arguments of `hodyn recover`.
 #[derive(clap::Args, Debug)]
+#[command(after_help = "\
+Reads up to the cut (a crash, a kill -9, a full disk) and writes every complete message, with its
+channel and schema, into a new file with an index; prints what was kept. `hodyn replay` reads a
+truncated file directly too; recover makes it readable by every other MCAP tool.
+
+Example (live.mcap: a recording whose writer did not finish):
+  hodyn recover live.mcap live.recovered.mcap")]
 pub struct RecoverArgs {
     /// The (possibly truncated) recording to read.
     pub input: PathBuf,

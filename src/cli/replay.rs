@@ -39,6 +39,15 @@ use hodyn::pipeline::{Output, Pipeline};
 
 /// Arguments of `hodyn replay`.
 #[derive(clap::Args, Debug)]
+#[command(after_help = "\
+OUT holds the input messages unchanged and every output on /joint_higher_derivatives,
+/acceleration_energies, /higher_order_torques, /estimated_joint_states, /segments, /diagnostics.
+Exit status: 0, 1 when --expect finds differences (a summary names the first), 2 on errors.
+
+Examples (from the repository root):
+  hodyn synth fanuc-rotation --out in.mcap
+  hodyn replay in.mcap --config launch-configs/fanuc.params.yaml --out out.mcap
+  hodyn replay bags/two-tr.mcap --config launch-configs/two_tr.params.yaml --out out.mcap --expect bags/two-tr.expected.mcap")]
 pub struct ReplayArgs {
     /// The recording to replay (any ros2-profile MCAP).
     pub input: PathBuf,
@@ -55,7 +64,8 @@ pub struct ReplayArgs {
     #[arg(long)]
     pub expect: Option<PathBuf>,
     /// Float tolerance of --expect: |a − b| ≤ tol·max(1, |b|); 0 = identical.
-    #[arg(long, default_value_t = 0.0, requires = "expect")]
+    #[arg(long, default_value_t = 0.0, requires = "expect", allow_negative_numbers = true,
+          value_parser = super::values::tolerance)]
     pub tol: f64,
     /// Write every message of OUT as JSON lines to this file (debugging, interop tests).
     #[arg(long)]

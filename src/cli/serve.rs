@@ -25,7 +25,12 @@ pub struct ServeArgs {
 }
 
 fn serve_help() -> String {
-    let mut text = String::from("Parameters:\n");
+    let mut text = String::from(
+        "Examples (from the repository root):\n  \
+         hodyn serve --config launch-configs/fanuc.params.yaml\n  \
+         hodyn serve --ros-args -r __ns:=/arm -p robot_description_file:=robots/two_tr.urdf -p spline.lag_samples:=2\n\n\
+         Parameters:\n",
+    );
     for p in hodyn::config::PARAMETERS {
         let kind = if p.read_only {
             ""

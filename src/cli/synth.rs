@@ -16,6 +16,13 @@ pub const INPUT_TOPIC: &str = "/joint_accelerations";
 
 /// Arguments of `hodyn synth`.
 #[derive(clap::Args, Debug)]
+#[command(after_help = "\
+Deterministic: the same scenario gives the same bytes. bags/manifest.txt lists each scenario's
+params file for `hodyn replay --config`.
+
+Examples:
+  hodyn synth fanuc-rotation --out fanuc-rotation.mcap
+  hodyn synth two-tr --out two-tr.mcap && hodyn replay two-tr.mcap --config launch-configs/two_tr.params.yaml --out two-tr.out.mcap")]
 pub struct SynthArgs {
     /// Which motion.
     #[arg(value_enum)]
