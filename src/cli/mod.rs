@@ -12,3 +12,4 @@ pub mod replay;
 #[cfg(feature = "ros")]
 pub mod serve;
 pub mod synth;
+pub mod values;
