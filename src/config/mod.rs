@@ -8,6 +8,8 @@ pub mod params_file;
 
 use std::fmt;
 
+use crate::spline::smoothing::Smoothing;
+
 /// A ROS 2 parameter value (the variants of rcl_interfaces/ParameterValue that hodyn uses).
 #[derive(Clone, Debug, PartialEq)]
 pub enum ParameterValue {
@@ -125,7 +127,7 @@ pub const PARAMETERS: &[ParameterSpec] = &[
     ParameterSpec {
         name: "spline.smoothing",
         default: || ParameterValue::String("off".into()),
-        description: "off | auto | gcv | SIGMA (acceleration noise, rad/s^2): smoothing spline instead of interpolation",
+        description: "off | auto | gcv | lambda=V | SIGMA (acceleration noise, rad/s^2): smoothing spline instead of interpolation",
         read_only: true,
     },
     ParameterSpec {
@@ -366,14 +368,11 @@ impl HodynConfig {
             ));
         }
         let smoothing = string("spline.smoothing")?;
-        let smoothing_ok = matches!(smoothing.as_str(), "off" | "auto" | "gcv")
-            || smoothing
-                .parse::<f64>()
-                .is_ok_and(|s| s > 0.0 && s.is_finite());
-        if !smoothing_ok {
+        // The one parser of this spelling: `hodyn fit --smoothing` and the pipeline use it too.
+        if let Err(e) = smoothing.parse::<Smoothing>() {
             return Err(ParameterError::new(
                 "spline.smoothing",
-                format!("`{smoothing}` is not off, auto, gcv or a positive noise σ"),
+                format!("`{smoothing}`: {e}"),
             ));
         }
         let input_qos = match string("input.qos")?.as_str() {
@@ -493,6 +492,53 @@ mod tests {
             assert_eq!(err.name, name);
             assert!(err.to_string().contains(needle), "{name}: {err}");
         }
+    }
+
+    /// `spline.smoothing` accepts exactly what `hodyn fit --smoothing` accepts (one parser).
+    #[test]
+    fn smoothing_parameter_takes_the_cli_spellings() {
+        let spellings = [
+            ("off", true),
+            ("auto", true),
+            ("gcv", true),
+            ("GCV", true),
+            ("0.05", true),
+            (" 2 ", true),
+            ("lambda=0.5", true),
+            ("lambda=0", true),
+            ("lambda=1e-9", true),
+            ("lambda=-1", false),
+            ("lambda=inf", false),
+            ("lambda=", false),
+            ("-2", false),
+            ("0", false),
+            ("NaN", false),
+            ("", false),
+            ("smooth", false),
+        ];
+        for (spelling, valid) in spellings {
+            let value = ParameterValue::String(spelling.into());
+            let from_parameter = HodynConfig::from_parameters([("spline.smoothing", &value)]);
+            let from_cli = spelling.parse::<Smoothing>();
+            assert_eq!(from_cli.is_ok(), valid, "`{spelling}` on the command line");
+            assert_eq!(
+                from_parameter.is_ok(),
+                valid,
+                "`{spelling}` as spline.smoothing: {:?}",
+                from_parameter.err()
+            );
+            if let Err(err) = from_parameter {
+                assert_eq!(err.name, "spline.smoothing");
+                let cli_message = from_cli.unwrap_err().to_string();
+                assert!(err.to_string().contains(&cli_message), "{err}");
+            }
+        }
+        let lambda = ParameterValue::String("lambda=0.5".into());
+        let config = HodynConfig::from_parameters([("spline.smoothing", &lambda)]).unwrap();
+        assert_eq!(
+            config.spline_smoothing.parse::<Smoothing>().unwrap(),
+            Smoothing::Lambda(0.5)
+        );
     }
 
     #[test]
