@@ -63,28 +63,43 @@ cargo build --manifest-path fuzz/Cargo.toml --locked --target "$host" --profile 
 build_seconds=$(($(date +%s) - build_start))
 echo "fuzz: build took ${build_seconds} s"
 
-failed=()
-for target in "${targets[@]}"; do
-    work=fuzz/corpus-work/$target
-    artifacts=fuzz/artifacts/$target/
+# One libFuzzer process per target, HODYN_FUZZ_JOBS (default: the core count) at a time; each
+# runs single-threaded for its full HODYN_FUZZ_SECONDS.
+jobs=${HODYN_FUZZ_JOBS:-$(nproc)}
+log_of() { echo "$CARGO_TARGET_DIR/fuzz-$1.log"; }
+run_target() {
+    local target=$1 log status=0
+    log=$(log_of "$target")
+    local work=fuzz/corpus-work/$target artifacts=fuzz/artifacts/$target/
     mkdir -p "$work" "fuzz/corpus/$target" "$artifacts"
-    log=$CARGO_TARGET_DIR/fuzz-$target.log
     read -r -a seeds <<<"$(seed_dirs "$target")"
-    echo "== fuzz: $target for ${seconds} s"
-    set +e
     # -timeout: one input taking over 10 s is a finding (a hang), not something to wait out.
     "$bin_dir/$target" -max_total_time="$seconds" -timeout=10 -rss_limit_mb=2048 \
         -artifact_prefix="$artifacts" -print_final_stats=1 \
-        "$work" "fuzz/corpus/$target" "${seeds[@]}" >"$log" 2>&1
-    status=$?
-    set -e
+        "$work" "fuzz/corpus/$target" "${seeds[@]}" >"$log" 2>&1 || status=$?
+    echo "$status" >"$log.status"
+}
+runs_start=$(date +%s)
+echo "== fuzz: ${#targets[@]} targets × ${seconds} s, ${jobs} at a time"
+for target in "${targets[@]}"; do
+    while [ "$(jobs -rp | wc -l)" -ge "$jobs" ]; do wait -n || true; done
+    echo "fuzz: running $target"
+    run_target "$target" &
+done
+wait
+runs_seconds=$(($(date +%s) - runs_start))
+
+failed=()
+for target in "${targets[@]}"; do
+    log=$(log_of "$target")
+    status=$(cat "$log.status" 2>/dev/null || echo "?")
     execs=$(sed -n 's/^stat::number_of_executed_units: *//p' "$log" | tail -1)
     done_line=$(grep -E '^#[0-9]+[[:space:]]+DONE' "$log" | tail -1 || true)
     cov=$(sed -n 's/.* cov: \([0-9]*\) .*/\1/p' <<<"$done_line")
     features_seen=$(sed -n 's/.* ft: \([0-9]*\) .*/\1/p' <<<"$done_line")
     corpus=$(sed -n 's/.* corp: \([0-9]*\/[0-9A-Za-z]*\) .*/\1/p' <<<"$done_line")
     echo "fuzz: $target: ${execs:-?} executions, coverage ${cov:-?} edges / ${features_seen:-?} features, corpus ${corpus:-?}, exit $status"
-    if [ "$status" -ne 0 ]; then
+    if [ "$status" != 0 ]; then
         failed+=("$target")
         grep -E 'panicked at|ERROR: libFuzzer|SUMMARY' "$log" | head -5 || true
         grep -A3 'panicked at' "$log" | head -8 || true
@@ -97,7 +112,7 @@ for target in "${targets[@]}"; do
     fi
 done
 
-echo "fuzz: total $(($(date +%s) - total_start)) s (build ${build_seconds} s, ${#targets[@]} targets × ${seconds} s)"
+echo "fuzz: total $(($(date +%s) - total_start)) s (build ${build_seconds} s, runs ${runs_seconds} s: ${#targets[@]} targets × ${seconds} s, ${jobs} at a time)"
 if [ "${#failed[@]}" -ne 0 ]; then
     echo "fuzz: FAILED: ${failed[*]}"
     exit 1
