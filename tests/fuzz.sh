@@ -8,7 +8,6 @@
 #   tests/fuzz.sh                              every target, 20 s each
 #   HODYN_FUZZ_SECONDS=600 tests/fuzz.sh       the long run by hand
 #   HODYN_FUZZ_TARGETS="urdf fit_csv" tests/fuzz.sh
-#   HODYN_FUZZ_PROFILE=release tests/fuzz.sh   fully optimized build (cargo-fuzz's), slower to build
 #
 # Plain cargo on stable Rust, no cargo-fuzz: the instrumentation is cargo-fuzz's set of -C flags
 # (sancov, 8-bit counters, compare tracing; `--cfg fuzzing`), the build profile `fuzz` in
@@ -19,7 +18,7 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 
 seconds=${HODYN_FUZZ_SECONDS:-20}
-profile=${HODYN_FUZZ_PROFILE:-fuzz}
+profile=fuzz
 # A separate target dir: instrumented builds share nothing with the normal ones.
 export CARGO_TARGET_DIR=${HODYN_FUZZ_TARGET_DIR:-$PWD/fuzz/target}
 host=$(rustc -vV | sed -n 's/^host: //p')
@@ -29,10 +28,6 @@ export RUSTFLAGS="-Cpasses=sancov-module -Cllvm-args=-sanitizer-coverage-level=4
 -Cllvm-args=-sanitizer-coverage-inline-8bit-counters -Cllvm-args=-sanitizer-coverage-pc-table \
 -Cllvm-args=-sanitizer-coverage-trace-compares --cfg fuzzing \
 -Cllvm-args=-simplifycfg-branch-fold-threshold=0 -Cllvm-args=-sanitizer-coverage-stack-depth"
-if [ "$profile" = release ]; then
-    # cargo-fuzz's release build: one codegen unit (sancov defeats ThinLTO), debug assertions.
-    RUSTFLAGS+=" -Ccodegen-units=1 -Cdebug-assertions -Coverflow-checks"
-fi
 bin_dir=$CARGO_TARGET_DIR/$host/$profile
 
 all_targets=(cdr_decode urdf params_file fit_csv pipeline rcl_params)
