@@ -7,9 +7,9 @@ cd "$(dirname "$0")/.."
 echo "== cargo test (release, locked)"
 cargo test --release --locked
 
-# Bounded fuzzing of every target (README "Fuzzing"): a cold build of ~3-5 min on 2 cores
-# (own target dir, fuzz/target) plus HODYN_FUZZ_SECONDS per target (default 20).
-# HODYN_FUZZ=0 skips it.
+# Bounded fuzzing of every target (README "Fuzzing"): a cold build in its own target dir
+# (fuzz/target; 252 s measured on 2 shared cores), then HODYN_FUZZ_SECONDS per target (default
+# 20), two at a time. HODYN_FUZZ=0 skips it.
 if [ "${HODYN_FUZZ:-1}" = 0 ]; then
     echo "== fuzzing SKIPPED (HODYN_FUZZ=0)"
 else
