@@ -53,8 +53,15 @@ echo "== fuzz: building ${targets[*]} (cargo, profile $profile, $CARGO_TARGET_DI
 build_start=$(date +%s)
 bin_args=()
 for target in "${targets[@]}"; do bin_args+=(--bin "$target"); done
-cargo build --manifest-path fuzz/Cargo.toml --locked --target "$host" --profile "$profile" \
+# Not --locked: a dependency added to hodyn's Cargo.toml would otherwise stop this build until
+# someone refreshes fuzz/Cargo.lock. Cargo keeps every version pinned there and only adds what
+# is missing; the warning below says when it had to.
+lock_before=$(cksum <fuzz/Cargo.lock)
+cargo build --manifest-path fuzz/Cargo.toml --target "$host" --profile "$profile" \
     "${bin_args[@]}"
+if [ "$(cksum <fuzz/Cargo.lock)" != "$lock_before" ]; then
+    echo "fuzz: WARNING: fuzz/Cargo.lock was out of date with Cargo.toml and has been updated; commit it"
+fi
 build_seconds=$(($(date +%s) - build_start))
 echo "fuzz: build took ${build_seconds} s"
 
