@@ -608,3 +608,81 @@ fn accelerations_at_the_bound_with_hostile_spacing_give_finite_outputs() {
         "one full output group per sample"
     );
 }
+
+/// With the bound raised out of the way (input.max_abs_acceleration 1e308), absurd samples
+/// (±1e300) overflow the fit: nothing non-finite is published anyway, and what is held back is
+/// counted (`non_finite_outputs`, in /diagnostics too); `~/evaluate` refuses those stamps.
+#[test]
+fn non_finite_results_are_never_published_and_are_counted() {
+    use hodyn::config::ParameterValue;
+    use hodyn::msgs::hodyn_msgs::srv::Evaluate_Request;
+    let cfg = config(&[("input.max_abs_acceleration", ParameterValue::Double(1e308))]);
+    let names = Scenario::TwoTr.joint_names();
+    let mut pipeline = Pipeline::new(&cfg, Some(model("robots/two_tr.urdf"))).unwrap();
+    let mut out = Vec::new();
+    let count = 60;
+    for i in 0..count {
+        let sign = if i % 2 == 0 { 1.0 } else { -1.0 };
+        let stamp = START_STAMP_NS + i * 1_000;
+        pipeline
+            .process(&message(stamp, &names, &[sign * 1e300, 0.0, 1.0]), &mut out)
+            .unwrap();
+    }
+    let probe = Evaluate_Request {
+        stamps: vec![Time::from_nanos(START_STAMP_NS + 30 * 1_000)],
+    };
+    let reply = pipeline.evaluate(&probe);
+    assert!(!reply.success, "{reply:?}");
+    assert!(
+        reply.message.contains("not finite") || reply.message.contains("dynamics"),
+        "{}",
+        reply.message
+    );
+    pipeline.finish(&mut out);
+    let held_back = pipeline.counters().non_finite_outputs;
+    assert!(held_back > 0, "the overflow happened and was counted");
+    let status = pipeline.diagnostic_status();
+    assert!(
+        status
+            .values
+            .iter()
+            .any(|v| v.key == "non_finite_outputs" && v.value == held_back.to_string())
+    );
+    let finite = |v: &[f64]| v.iter().all(|x| x.is_finite());
+    for o in &out {
+        match o {
+            Output::Derivatives(d) => assert!(derivatives_finite(d), "{d:?}"),
+            Output::Energies(e) => assert!(finite(&[
+                e.kinetic,
+                e.first_order,
+                e.second_order,
+                e.third_order
+            ])),
+            Output::Torques(t) => assert!(
+                finite(&t.effort)
+                    && finite(&t.effort_first_derivative)
+                    && finite(&t.effort_second_derivative)
+            ),
+            Output::JointState(j) => {
+                assert!(finite(&j.position) && finite(&j.velocity) && finite(&j.effort))
+            }
+            _ => {}
+        }
+    }
+    // Accounted for: each accepted sample's group was published in full, in part (no
+    // dynamics) or not at all — and each partial or missing one counted.
+    let groups = out
+        .iter()
+        .filter(|o| matches!(o, Output::JointState(_)))
+        .count() as u64;
+    let full = out
+        .iter()
+        .filter(|o| matches!(o, Output::Torques(_)))
+        .count() as u64;
+    let missing = count as u64 - groups;
+    assert_eq!(
+        missing + (groups - full),
+        held_back,
+        "{groups} groups, {full} full"
+    );
+}

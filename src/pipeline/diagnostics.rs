@@ -32,6 +32,9 @@ pub struct Counters {
     /// Samples that ended in a fit too short to evaluate (fewer knots than the end conditions
     /// need before a gap, reset or finish): they produced no output.
     pub unfitted_samples: u64,
+    /// Output groups not published (or published without energies and torques) because a
+    /// value was not finite.
+    pub non_finite_outputs: u64,
     /// Unsettled knots after the last sample: how far the settled segments lag the newest.
     pub settle_lag_knots: usize,
     /// Smoothing: rms of (sample − smoothed acceleration) over the settled knots.
@@ -82,6 +85,7 @@ impl Counters {
             kv("forced_settles", self.forced_settles.to_string()),
             kv("outputs", self.outputs.to_string()),
             kv("unfitted_samples", self.unfitted_samples.to_string()),
+            kv("non_finite_outputs", self.non_finite_outputs.to_string()),
             kv("settle_lag_knots", self.settle_lag_knots.to_string()),
             kv(
                 "fit_residual_rms",

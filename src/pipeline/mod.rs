@@ -569,6 +569,11 @@ impl Pipeline {
                 }
             }
         }
+        if !validate::derivatives_finite(&self.derivatives) {
+            // Never published; counted (reachable only with input.max_abs_acceleration raised).
+            self.counters.non_finite_outputs += 1;
+            return;
+        }
         let header = messages::header(stamp_ns, &self.frame_id);
         out.push(Output::Derivatives(messages::derivatives(
             header.clone(),
@@ -578,12 +583,15 @@ impl Pipeline {
         let mut effort = Vec::new();
         if let Some(robot) = &mut self.robot
             && robot.evaluate(&self.derivatives)
+            && validate::dynamics_finite(robot.output())
         {
             let dynamics = robot.output();
             out.push(Output::Energies(robot.energies(header.clone(), dynamics)));
             let torques = robot.torques(header.clone(), &self.joints, dynamics);
             effort.clone_from(&torques.effort);
             out.push(Output::Torques(torques));
+        } else if self.robot.is_some() {
+            self.counters.non_finite_outputs += 1;
         }
         out.push(Output::JointState(messages::joint_state(
             header,

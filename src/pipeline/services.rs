@@ -117,6 +117,9 @@ impl Pipeline {
                     seconds(end_ns)
                 ));
             }
+            if !super::validate::derivatives_finite(&derivatives) {
+                return fail(format!("stamps[{index}]: the fit is not finite there"));
+            }
             let header = messages::header(stamp_ns, &self.frame_id);
             response.derivatives.push(messages::derivatives(
                 header.clone(),
@@ -124,7 +127,9 @@ impl Pipeline {
                 &derivatives,
             ));
             if let Some(robot) = robot.as_mut() {
-                if !robot.evaluate(&derivatives) {
+                if !(robot.evaluate(&derivatives)
+                    && super::validate::dynamics_finite(robot.output()))
+                {
                     return fail(format!("stamps[{index}]: the dynamics refused the state"));
                 }
                 let dynamics = robot.output();

@@ -239,6 +239,22 @@ fn check_values(
     Ok(())
 }
 
+/// Whether every derivative of every joint is finite (checked before publishing: the input
+/// bound makes overflow impossible in practice, this makes it impossible to publish).
+pub fn derivatives_finite(derivatives: &[crate::spline::Derivatives]) -> bool {
+    derivatives.iter().flatten().all(|x| x.is_finite())
+}
+
+/// Whether the energies and efforts of a dynamics evaluation are all finite.
+pub fn dynamics_finite(output: &crate::dynamics::Output) -> bool {
+    let finite = |v: &[f64]| v.iter().all(|x| x.is_finite());
+    finite(&output.energy)
+        && finite(&output.effort)
+        && finite(&output.effort_first_derivative)
+        && finite(&output.effort_second_derivative)
+        && output.energy_per_body.iter().all(|e| finite(e))
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
