@@ -399,6 +399,7 @@ fn every_bad_input_in_a_bag_is_counted_and_the_valid_outputs_equal_the_clean_str
     );
     assert_eq!(done.status.code(), Some(0), "{}", done.stderr);
     assert!(done.stderr.contains("matches"), "{}", done.stderr);
+    eprintln!("dirty replay's stderr:\n{}", done.stderr);
     let s = summary(&done.stderr);
     assert_eq!(s.samples_in, dirty.inputs.len() as u64);
     assert_eq!(s.accepted, clean.len() as u64);

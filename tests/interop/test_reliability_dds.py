@@ -14,8 +14,9 @@ nodes (loopback, private domain): the half that complements tests/reliability_re
 from __future__ import annotations
 
 import math
-import re
 import time
+
+import pytest
 
 from node_helpers import REPO_ROOT, NodeProcess, call_with_retry, node_args, node_env, wait_for
 
@@ -118,13 +119,16 @@ def catalogue(good, previous_ns: int, outliers: bool) -> list[tuple[object, str]
         (variant(names(["q1", "q2", "q1"])), "duplicate_joint"),
         (variant(set_stamp(previous_ns - 5_000_000)), "stamp_not_increasing"),
         (variant(lambda b: (set_stamp(previous_ns)(b), set_accel(0, acc[0] + 1.0)(b))), "stamp_not_increasing"),
+        (variant(lambda b: setattr(b.header, "stamp", Time(sec=5, nanosec=1_000_000_000))), "invalid_stamp"),
     ]
     cdr = serialize_message(good)
     wrong_encapsulation = bytearray(cdr)
     wrong_encapsulation[1] = 0x07
     huge_length = bytearray(cdr)
     huge_length[12:16] = (0x8000_0000).to_bytes(4, "little")  # frame_id claims 2^31 bytes
-    for raw in (cdr[: len(cdr) // 2], cdr[:3], bytes(wrong_encapsulation), bytes(huge_length)):
+    garbage = bytes((i * 2_654_435_761 >> 13) & 0xFF for i in range(200))
+    # (An empty payload is not here: it stalls the node's reliable reader, see the test below.)
+    for raw in (cdr[: len(cdr) // 2], cdr[:3], bytes(wrong_encapsulation), bytes(huge_length), garbage):
         cases.append((bytes(raw), "malformed_cdr"))
     if outliers:
         # 1 h ahead, or the largest ROS stamp: held, then the next valid sample continues the
@@ -139,7 +143,7 @@ def catalogue(good, previous_ns: int, outliers: bool) -> list[tuple[object, str]
 
 CATALOGUE_BEFORE = (1, 20, 40, 58, 70, 95)
 FLOOD_BEFORE = 30
-FLOOD_ROUNDS = 30  # × 20 bad samples: 600 in a row
+FLOOD_ROUNDS = 30  # × 22 bad samples: 660 in a row
 
 
 def dirty_stream(clean: list) -> tuple[list, list[str]]:
@@ -252,7 +256,7 @@ def test_bad_input_catalogue_over_dds(hodyn_bin, rclpy_contexts, tmp_path):
 
         clean = clean_stream()
         dirty, reasons = dirty_stream(clean)
-        assert len(reasons) > 600
+        assert len(reasons) > 750
         for ns, stream in (("/clean", clean), ("/dirty", dirty)):
             for k, item in enumerate(stream):
                 publishers[ns].publish(item)  # bytes → published as a serialized message, as is
@@ -398,3 +402,63 @@ def test_burst_of_100k_samples_best_effort(hodyn_bin, rclpy_contexts, tmp_path):
     finally:
         code = node.stop()
     assert code == 0, node.log()[-3000:]
+
+
+def test_an_empty_payload_does_not_stop_the_input(hodyn_bin, rclpy_contexts, tmp_path):
+    """A zero-length serialized message (rclpy publishes b"" as is) between valid samples, with
+    reliable and with best-effort input QoS: the samples after it must still be processed.
+    Measured: under reliable QoS the node's input stalls for good after it (no later sample is
+    processed; the DDS reader waits for a sequence number it never delivers) — recorded as
+    xfail; under best effort the samples after it arrive."""
+    import rclpy
+    from rclpy.executors import SingleThreadedExecutor
+    from rclpy.qos import qos_profile_sensor_data
+
+    from hodyn_msgs.msg import JointAccelerations, JointHigherDerivatives
+
+    results = {}
+    for qos_name in ("reliable", "sensor_data"):
+        ns = f"/empty_{qos_name}"
+        node = NodeProcess(
+            hodyn_bin,
+            node_args(ns, {"robot_description_file": str(TWO_TR_URDF), "input.qos": qos_name}),
+            tmp_path / f"{qos_name}.log",
+            node_env(),
+        )
+        try:
+            context = rclpy_contexts()
+            peer = rclpy.create_node(f"empty_peer_{qos_name}", context=context)
+            executor = SingleThreadedExecutor(context=context)
+            executor.add_node(peer)
+            derivs = []
+            peer.create_subscription(JointHigherDerivatives, f"{ns}/joint_higher_derivatives", derivs.append, reliable(1000))
+            qos = reliable(1000) if qos_name == "reliable" else qos_profile_sensor_data
+            publisher = peer.create_publisher(JointAccelerations, f"{ns}/joint_accelerations", qos)
+            assert wait_for(
+                lambda: publisher.get_subscription_count() >= 1
+                and peer.count_publishers(f"{ns}/joint_higher_derivatives") >= 1,
+                20.0,
+                [executor],
+            ), node.log()[-2000:]
+            time.sleep(0.5)
+            clean = clean_stream()[:GAP_AT]
+            for i, sample in enumerate(clean):
+                if i == 10:
+                    publisher.publish(b"")
+                publisher.publish(sample)
+                time.sleep(0.002)  # paced: best effort keeps last 5 on the node's side
+                executor.spin_once(timeout_sec=0.001)
+            wait_for(lambda: len(derivs) >= len(clean) - 1, 10.0, [executor])
+            results[qos_name] = len(derivs)
+            assert node.proc.poll() is None, node.log()[-3000:]
+        finally:
+            code = node.stop()
+        assert code == 0, node.log()[-3000:]
+    expected = GAP_AT - 1
+    print(f"empty payload after sample 10 of {GAP_AT}: outputs {results} (expected {expected} each)")
+    assert results["sensor_data"] == expected, results
+    if results["reliable"] < expected:
+        pytest.xfail(
+            f"reliable input stalls after an empty payload: {results['reliable']} of {expected} outputs "
+            "(RustDDS's reliable reader; not fixed here)"
+        )
