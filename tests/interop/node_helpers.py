@@ -129,3 +129,15 @@ def by_suffix(messages: dict[str, list], suffix: str) -> list:
     topics = [t for t in messages if t.rstrip("/").endswith(suffix)]
     assert len(topics) == 1, f"one topic ending in {suffix} expected, found {topics}"
     return messages[topics[0]]
+
+
+def qos(depth: int, latched: bool = False):
+    """Reliable keep-last `depth`; `latched`: transient local (as /robot_description is served)."""
+    from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+
+    return QoSProfile(
+        history=HistoryPolicy.KEEP_LAST,
+        depth=depth,
+        reliability=ReliabilityPolicy.RELIABLE,
+        durability=DurabilityPolicy.TRANSIENT_LOCAL if latched else DurabilityPolicy.VOLATILE,
+    )

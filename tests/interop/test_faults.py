@@ -41,6 +41,7 @@ from node_helpers import (
     fanuc_samples,
     node_args,
     node_env,
+    qos,
     read_mcap,
     wait_for,
 )
@@ -48,17 +49,6 @@ from node_helpers import (
 # The bound of issues #4 and #6: a SIGKILL loses at most this much of the input.
 MAX_LOSS_MS = 200.0
 LAG_SAMPLES = 1  # the default spline.lag_samples: outputs trail the input by one sample
-
-
-def qos(depth: int, latched: bool = False):
-    from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
-
-    return QoSProfile(
-        history=HistoryPolicy.KEEP_LAST,
-        depth=depth,
-        reliability=ReliabilityPolicy.RELIABLE,
-        durability=DurabilityPolicy.TRANSIENT_LOCAL if latched else DurabilityPolicy.VOLATILE,
-    )
 
 
 def sample(stamp_ns: int, acceleration: float, joint: str = "j3"):
@@ -177,6 +167,19 @@ class WrappedNode(NodeProcess):
         self.proc = subprocess.Popen(
             [*prefix, str(hodyn_bin), "serve", *args], stdout=self._log, stderr=subprocess.STDOUT, env=env, cwd=REPO_ROOT
         )
+
+
+def connect(rclpy_contexts, node, ns: str, name: str) -> tuple[Peer, Publisher]:
+    """A peer and a publisher, matched with the node both ways (bounded waits)."""
+    peer = Peer(rclpy_contexts, ns, f"{name}_peer")
+    pub = Publisher(rclpy_contexts, f"{ns}/joint_accelerations", f"{name}_driver")
+    assert wait_for(
+        lambda: pub.matched() and peer.node.count_publishers(f"{ns}/higher_order_torques") >= 1,
+        15.0,
+        [pub.executor, peer.executor],
+    ), node.log()[-2000:]
+    peer.wait_matched(node)
+    return peer, pub
 
 
 def start_node(hodyn_bin, tmp_path: Path, ns: str, params: dict[str, str], prefix: list[str] | None = None):
@@ -302,14 +305,7 @@ def test_sigterm_and_sigint_finish_the_file_with_nothing_lost(hodyn_bin, rclpy_c
     record = tmp_path / "clean.mcap"
     node = start_node(hodyn_bin, tmp_path, ns, {"robot_description_file": str(FANUC_URDF), "record.path": str(record)})
     try:
-        peer = Peer(rclpy_contexts, ns, "term_peer")
-        pub = Publisher(rclpy_contexts, f"{ns}/joint_accelerations", "term_driver")
-        assert wait_for(
-            lambda: pub.matched() and peer.node.count_publishers(f"{ns}/higher_order_torques") >= 1,
-            15.0,
-            [pub.executor, peer.executor],
-        ), node.log()[-2000:]
-        peer.wait_matched(node)
+        peer, pub = connect(rclpy_contexts, node, ns, "term")
         samples = fanuc_samples()
         for stamp, acceleration in samples:
             pub.publish(sample(stamp, acceleration))
@@ -401,14 +397,7 @@ def test_unwritable_or_full_recording_path_stops_recording_not_outputs(hodyn_bin
         prefix=wrap,
     )
     try:
-        peer = Peer(rclpy_contexts, ns, "disk_peer")
-        pub = Publisher(rclpy_contexts, f"{ns}/joint_accelerations", "disk_driver")
-        assert wait_for(
-            lambda: pub.matched() and peer.node.count_publishers(f"{ns}/higher_order_torques") >= 1,
-            15.0,
-            [pub.executor, peer.executor],
-        ), node.log()[-2000:]
-        peer.wait_matched(node)
+        peer, pub = connect(rclpy_contexts, node, ns, "disk")
         period_ns = 2_000_000  # 500 Hz
         t0 = time.time_ns()
         # Until the node reports the recording error (full: when the 256 KiB are used up).
