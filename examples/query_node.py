@@ -105,6 +105,13 @@ def main() -> int:
             executor.spin_once(timeout_sec=1.0 / 30)  # about the sensor's 30 Hz
     if not spin_until(executor, lambda: len(received) >= 10, 10.0):
         raise SystemExit(f"fewer than 10 messages on {ns}/joint_higher_derivatives within 10 s")
+    # Then read until the topic is quiet for 0.5 s (a fed motion has ended) or for at most 5 s.
+    deadline = time.monotonic() + 5.0
+    while time.monotonic() < deadline:
+        count = len(received)
+        spin_until(executor, lambda: len(received) > count, 0.5)
+        if len(received) == count:
+            break
     latest = received[-1]
     print(
         f"{ns}/joint_higher_derivatives: {len(received)} messages; latest at {stamp_ns(latest.header.stamp)} ns: "
@@ -129,12 +136,14 @@ def main() -> int:
         file=sys.stderr,
     )
 
-    # 3. ~/get_segments: the settled quintic pieces q(t) = Σ c_k (t − start)^k over a span.
+    # 3. ~/get_segments: the settled quintic pieces q(t) = Σ c_k (t − start)^k over a span, here
+    #    the first ten knots. Ask for long spans piecewise: replies over ~1.2 KB (≈ 17 segments of
+    #    one joint) were seen not to reach an rclpy client outside a network namespace (open).
     get_segments = node.create_client(GetSegments, f"{ns}/{args.node}/get_segments")
     request = GetSegments.Request()
     request.joints = []  # all joints
     request.start = received[0].header.stamp
-    request.end = received[-1].header.stamp
+    request.end = received[min(9, len(received) - 1)].header.stamp
     segments = call(executor, get_segments, request)
     if not segments.success:
         raise SystemExit(f"~/get_segments refused: {segments.message}")

@@ -57,24 +57,27 @@ def test_query_example_against_a_live_node(hodyn_bin, tmp_path):
     assert report["topic_messages"] == FANUC_INTERVALS, report["topic_messages"]
     assert report["topic_latest"]["name"] == ["j3"]
 
-    # ~/evaluate at a knot and between two knots. Position against the exact law: the C4 quintic
-    # through exact samples of this septic at h = 1/30 s is accurate to ~1e-6 rad here (the
-    # replay_bags truth check); 1e-4 rad (0.003 % of the π range) fails only on a wrong stamp,
-    # unit, integration constant or joint.
+    # ~/evaluate at a knot and between two knots, position against the exact law. Measured error
+    # 4e-8 rad at these stamps (exact samples of a septic at h = 1/30 s); the bound 1e-6 rad
+    # allows 25× that and still fails on a stamp off by 1 ms (q' ≈ 0.026 rad/s there: 2.6e-5 rad),
+    # a wrong unit, integration constant or joint.
     derivatives = report["evaluate"]["derivatives"]
     assert len(derivatives) == 2
     for stamp_ns, got in zip(report["evaluate"]["stamps_ns"], derivatives):
         assert got["stamp_ns"] == stamp_ns and got["name"] == ["j3"]
         t_s = (stamp_ns - START_STAMP_NS) * 1e-9
         assert 0.0 < t_s < FANUC_DURATION_S, t_s
-        assert abs(got["position"][0] - exact_position(t_s)) <= 1e-4, (t_s, got["position"], exact_position(t_s))
+        assert abs(got["position"][0] - exact_position(t_s)) <= 1e-6, (t_s, got["position"], exact_position(t_s))
     # With the Fanuc model loaded: one energy and one effort set per stamp; moving → kinetic > 0.
     assert len(report["evaluate"]["energies"]) == 2 and report["evaluate"]["energies"][1] > 0.0
     assert [len(e) for e in report["evaluate"]["efforts"]] == [1, 1]
 
-    # ~/get_segments: contiguous pieces of j3 covering the received span.
+    # ~/get_segments over the first ten knots (the example's span): the settled pieces of j3 that
+    # overlap it, contiguous from the first sample (10 start inside it; the one ending at the
+    # span's end may be included too).
     segments = report["segments"]
-    assert len(segments) >= FANUC_INTERVALS - 5, len(segments)
+    assert 9 <= len(segments) <= 11, len(segments)
+    assert segments[0]["start_ns"] == START_STAMP_NS
     assert {s["joint"] for s in segments} == {"j3"}
     for a, b in zip(segments, segments[1:]):
         assert abs(a["start_ns"] + a["duration"] * 1e9 - b["start_ns"]) < 1e3, (a, b)

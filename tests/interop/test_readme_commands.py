@@ -1,7 +1,7 @@
 """Every shell block of README.md is either run here, as written, or excluded with its reason.
 
 Markers: the line before a fenced ```sh / ```bash / ```shell / ```console block must be one of
-    <!-- runnable -->                    run it (default time bound 180 s)
+    <!-- runnable -->                    run it (time bound 180 s; 600 s if it runs cargo)
     <!-- runnable: timeout=N -->         run it, time bound N s
     <!-- not-runnable: REASON -->        do not run it (e.g. needs a ROS 2 install, runs 10 min)
 An unmarked shell block fails the test, so a new command cannot slip in untested by accident.
@@ -31,6 +31,7 @@ from conftest import REPO_ROOT
 
 SHELL_LANGUAGES = {"sh", "bash", "shell", "console"}
 DEFAULT_TIMEOUT_S = 180
+CARGO_TIMEOUT_S = 600
 MARKER = re.compile(r"^<!--\s*(runnable|not-runnable)\s*(?::\s*(.*?))?\s*-->$")
 
 
@@ -74,7 +75,12 @@ def timeout_of(block: Block) -> int:
     match = re.fullmatch(r"timeout=(\d+)", block.note)
     if block.note and not match:
         raise AssertionError(f"README.md:{block.line}: unknown runnable option {block.note!r} (use timeout=N)")
-    return int(match.group(1)) if match else DEFAULT_TIMEOUT_S
+    if match:
+        return int(match.group(1))
+    # A block that runs cargo (directly or through a regenerate script) is a no-op build right
+    # after run.sh's, unless another checkout sharing CARGO_TARGET_DIR rebuilt in between.
+    runs_cargo = "cargo " in block.code or "regenerate.sh" in block.code
+    return CARGO_TIMEOUT_S if runs_cargo else DEFAULT_TIMEOUT_S
 
 
 def namespace_command(unprivileged: bool) -> list[str]:
@@ -125,6 +131,8 @@ def test_readme_shell_blocks(tmp_path):
         CARGO_INSTALL_ROOT=str(install_root),
         PATH=f"{install_root / 'bin'}:{env['PATH']}",
         ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST",
+        # The namespace has no network: cargo (install, run, build) works from its local cache.
+        CARGO_NET_OFFLINE="true",
         TMPDIR="/tmp",
     )
     # A block sees the mounts, then runs from the repository root.
