@@ -162,6 +162,14 @@ fn run_example(line: &str, dir: &Path) {
         text(&out.stdout),
         text(&out.stderr)
     );
+    // Not a terminal: no progress bar or status-line redraws (carriage returns), no colours.
+    for (stream, bytes) in [("stdout", &out.stdout), ("stderr", &out.stderr)] {
+        assert!(
+            !bytes.contains(&b'\r') && !bytes.contains(&0x1b),
+            "`{line}`: terminal control characters on {stream} although it is a pipe:\n{:?}",
+            text(bytes)
+        );
+    }
 }
 
 #[test]

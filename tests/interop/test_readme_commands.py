@@ -112,9 +112,14 @@ def isolation_prefix(scratch: Path) -> tuple[list[str], str]:
     )
 
 
-def test_readme_shell_blocks(tmp_path):
+def test_readme_shell_blocks(tmp_path, capsys):
     blocks, problems = readme_blocks((REPO_ROOT / "README.md").read_text())
     assert not problems, "\n".join(problems)
+    # HODYN_README_CARGO=0 (for a development machine whose shared CARGO_TARGET_DIR makes every
+    # cargo call wait for the lock or rebuild): `cargo` is a shim — `cargo run --release -- ARGS`
+    # runs the suite's binary, `cargo install`/`cargo build` do nothing — and `hodyn` is the
+    # suite's binary. The report says so. CI leaves it unset and runs the real cargo.
+    without_cargo = os.environ.get("HODYN_README_CARGO") == "0"
     runnable = [b for b in blocks if b.runnable]
     excluded = [b for b in blocks if not b.runnable]
     assert runnable, "no runnable block in README.md"
@@ -140,6 +145,17 @@ def test_readme_shell_blocks(tmp_path):
         'mount -t overlay overlay -o "lowerdir=$1,upperdir=$2,workdir=$3" "$1" && mount --bind "$4" /tmp && '
         'cd "$1" && exec bash -euo pipefail -c "$5"'
     )
+    if without_cargo:
+        shim = (
+            '#!/bin/sh\nif [ "$1 $2 $3" = "run --release --" ]; then shift 3; exec hodyn "$@"; fi\n'
+            'case "$1" in install|build) exit 0;; esac\necho "cargo shim: $*" >&2; exit 2\n'
+        )
+        bin_dir = install_root / "bin"
+        link = (
+            f'mkdir -p "{bin_dir}" && ln -sf "{os.environ["HODYN_BIN"]}" "{bin_dir}/hodyn" && '
+            f"printf '%s' '{shim}' > \"{bin_dir}/cargo\" && chmod +x \"{bin_dir}/cargo\" && "
+        )
+        wrapper = wrapper.replace('cd "$1" && exec', 'cd "$1" && ' + link + "exec")
     timings = []
     started = time.monotonic()
     for block in runnable:
@@ -164,9 +180,9 @@ def test_readme_shell_blocks(tmp_path):
             f"--- stdout\n{done.stdout[-3000:]}\n--- stderr\n{done.stderr[-3000:]}"
         )
 
-    # The report, on the real stderr (pytest -q would swallow a print).
+    # The report, past pytest's capture.
     lines = [
-        f"README commands ({how}): {len(runnable)} blocks ran in {time.monotonic() - started:.1f} s, "
+        f"README commands ({how}{', cargo shimmed: HODYN_README_CARGO=0' if without_cargo else ''}): {len(runnable)} blocks ran in {time.monotonic() - started:.1f} s, "
         f"{len(excluded)} excluded"
     ]
     for block, seconds in timings:
@@ -174,7 +190,8 @@ def test_readme_shell_blocks(tmp_path):
         lines.append(f"  ran      README.md:{block.line:<4} {seconds:6.1f} s  {first[:70]}")
     for block in excluded:
         lines.append(f"  excluded README.md:{block.line:<4} {block.note}")
-    print("\n".join(lines), file=sys.__stderr__)
+    with capsys.disabled():
+        print("\n" + "\n".join(lines))
 
 
 def test_marker_parser_rejects_unmarked_blocks():
