@@ -1,7 +1,7 @@
 """Every shell block of README.md is either run here, as written, or excluded with its reason.
 
 Markers: the line before a fenced ```sh / ```bash / ```shell / ```console block must be one of
-    <!-- runnable -->                    run it (default time bound 180 s)
+    <!-- runnable -->                    run it (time bound 180 s; 600 s if it runs cargo)
     <!-- runnable: timeout=N -->         run it, time bound N s
     <!-- not-runnable: REASON -->        do not run it (e.g. needs a ROS 2 install, runs 10 min)
 An unmarked shell block fails the test, so a new command cannot slip in untested by accident.
@@ -31,6 +31,7 @@ from conftest import REPO_ROOT
 
 SHELL_LANGUAGES = {"sh", "bash", "shell", "console"}
 DEFAULT_TIMEOUT_S = 180
+CARGO_TIMEOUT_S = 600
 MARKER = re.compile(r"^<!--\s*(runnable|not-runnable)\s*(?::\s*(.*?))?\s*-->$")
 
 
@@ -74,7 +75,12 @@ def timeout_of(block: Block) -> int:
     match = re.fullmatch(r"timeout=(\d+)", block.note)
     if block.note and not match:
         raise AssertionError(f"README.md:{block.line}: unknown runnable option {block.note!r} (use timeout=N)")
-    return int(match.group(1)) if match else DEFAULT_TIMEOUT_S
+    if match:
+        return int(match.group(1))
+    # A block that runs cargo (directly or through a regenerate script) is a no-op build right
+    # after run.sh's, unless another checkout sharing CARGO_TARGET_DIR rebuilt in between.
+    runs_cargo = "cargo " in block.code or "regenerate.sh" in block.code
+    return CARGO_TIMEOUT_S if runs_cargo else DEFAULT_TIMEOUT_S
 
 
 def namespace_command(unprivileged: bool) -> list[str]:
@@ -106,9 +112,14 @@ def isolation_prefix(scratch: Path) -> tuple[list[str], str]:
     )
 
 
-def test_readme_shell_blocks(tmp_path):
+def test_readme_shell_blocks(tmp_path, capsys):
     blocks, problems = readme_blocks((REPO_ROOT / "README.md").read_text())
     assert not problems, "\n".join(problems)
+    # HODYN_README_CARGO=0 (for a development machine whose shared CARGO_TARGET_DIR makes every
+    # cargo call wait for the lock or rebuild): `cargo` is a shim — `cargo run --release -- ARGS`
+    # runs the suite's binary, `cargo install`/`cargo build` do nothing — and `hodyn` is the
+    # suite's binary. The report says so. CI leaves it unset and runs the real cargo.
+    without_cargo = os.environ.get("HODYN_README_CARGO") == "0"
     runnable = [b for b in blocks if b.runnable]
     excluded = [b for b in blocks if not b.runnable]
     assert runnable, "no runnable block in README.md"
@@ -125,6 +136,8 @@ def test_readme_shell_blocks(tmp_path):
         CARGO_INSTALL_ROOT=str(install_root),
         PATH=f"{install_root / 'bin'}:{env['PATH']}",
         ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST",
+        # The namespace has no network: cargo (install, run, build) works from its local cache.
+        CARGO_NET_OFFLINE="true",
         TMPDIR="/tmp",
     )
     # A block sees the mounts, then runs from the repository root.
@@ -132,6 +145,17 @@ def test_readme_shell_blocks(tmp_path):
         'mount -t overlay overlay -o "lowerdir=$1,upperdir=$2,workdir=$3" "$1" && mount --bind "$4" /tmp && '
         'cd "$1" && exec bash -euo pipefail -c "$5"'
     )
+    if without_cargo:
+        shim = (
+            '#!/bin/sh\nif [ "$1 $2 $3" = "run --release --" ]; then shift 3; exec hodyn "$@"; fi\n'
+            'case "$1" in install|build) exit 0;; esac\necho "cargo shim: $*" >&2; exit 2\n'
+        )
+        bin_dir = install_root / "bin"
+        link = (
+            f'mkdir -p "{bin_dir}" && ln -sf "{os.environ["HODYN_BIN"]}" "{bin_dir}/hodyn" && '
+            f"printf '%s' '{shim}' > \"{bin_dir}/cargo\" && chmod +x \"{bin_dir}/cargo\" && "
+        )
+        wrapper = wrapper.replace('cd "$1" && exec', 'cd "$1" && ' + link + "exec")
     timings = []
     started = time.monotonic()
     for block in runnable:
@@ -156,9 +180,9 @@ def test_readme_shell_blocks(tmp_path):
             f"--- stdout\n{done.stdout[-3000:]}\n--- stderr\n{done.stderr[-3000:]}"
         )
 
-    # The report, on the real stderr (pytest -q would swallow a print).
+    # The report, past pytest's capture.
     lines = [
-        f"README commands ({how}): {len(runnable)} blocks ran in {time.monotonic() - started:.1f} s, "
+        f"README commands ({how}{', cargo shimmed: HODYN_README_CARGO=0' if without_cargo else ''}): {len(runnable)} blocks ran in {time.monotonic() - started:.1f} s, "
         f"{len(excluded)} excluded"
     ]
     for block, seconds in timings:
@@ -166,7 +190,8 @@ def test_readme_shell_blocks(tmp_path):
         lines.append(f"  ran      README.md:{block.line:<4} {seconds:6.1f} s  {first[:70]}")
     for block in excluded:
         lines.append(f"  excluded README.md:{block.line:<4} {block.note}")
-    print("\n".join(lines), file=sys.__stderr__)
+    with capsys.disabled():
+        print("\n" + "\n".join(lines))
 
 
 def test_marker_parser_rejects_unmarked_blocks():
