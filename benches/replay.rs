@@ -76,22 +76,26 @@ fn replay(input: &[u8], model: Option<Model>) -> usize {
     let mut writer = BagWriter::new(Cursor::new(Vec::new())).expect("writer");
     let mut outputs = Vec::new();
     let mut last = 0;
+    let mut input_channels = Vec::new();
     for message in reader.messages() {
         let message = message.expect("message");
         let channel = &message.channel;
-        let schema = channel.schema.as_ref().expect("schema");
-        writer
-            .add_topic_raw(
-                &channel.topic,
-                &schema.name,
-                std::str::from_utf8(&schema.data).expect("utf8"),
-                &channel.metadata,
-            )
-            .expect("input topic");
+        if !input_channels.contains(&channel.id) {
+            let schema = channel.schema.as_ref().expect("schema");
+            writer
+                .add_topic_raw(
+                    &channel.topic,
+                    &schema.name,
+                    std::str::from_utf8(&schema.data).expect("utf8"),
+                    &channel.metadata,
+                )
+                .expect("input topic");
+            input_channels.push(channel.id);
+        }
         writer
             .write_cdr(&channel.topic, &message.data, message.log_time_ns)
             .expect("input");
-        outputs.clear();
+        pipeline.recycle(&mut outputs);
         let sample: JointAccelerations = message.decode().expect("decode");
         let _ = pipeline.process(&sample, &mut outputs);
         for output in &outputs {
@@ -99,7 +103,7 @@ fn replay(input: &[u8], model: Option<Model>) -> usize {
         }
         last = message.log_time_ns;
     }
-    outputs.clear();
+    pipeline.recycle(&mut outputs);
     pipeline.finish(&mut outputs);
     for output in &outputs {
         write_output(&mut writer, output, last);
@@ -113,11 +117,11 @@ fn pipeline_only(samples: &[JointAccelerations], model: Option<Model>) -> usize 
     let mut outputs = Vec::new();
     let mut count = 0;
     for sample in samples {
-        outputs.clear();
+        pipeline.recycle(&mut outputs);
         let _ = pipeline.process(sample, &mut outputs);
         count += outputs.len();
     }
-    outputs.clear();
+    pipeline.recycle(&mut outputs);
     pipeline.finish(&mut outputs);
     count + outputs.len()
 }
@@ -127,6 +131,12 @@ fn bench(c: &mut Criterion) {
     let joints = model.joint_names().to_vec();
     assert_eq!(joints.len(), 7);
     let input = input_bag(&joints);
+    let bytes = replay(&input, None);
+    eprintln!(
+        "output {} bytes, {:.0} per sample",
+        bytes,
+        bytes as f64 / SAMPLES as f64
+    );
     let mut group = c.benchmark_group("replay_7_joints");
     group.throughput(Throughput::Elements(SAMPLES as u64));
     group.sample_size(10);

@@ -16,6 +16,13 @@ use crate::msgs::{self, RosMessage};
 /// beyond the target, so chunks stay ≤ 768 KiB + one message: ≤ 1 MiB for messages < 256 KiB.
 pub const CHUNK_SIZE_BYTES: u64 = 768 * 1024;
 
+/// zstd level of the chunks: −5, the level MCAP's C++ writer uses for `CompressionLevel::Fastest`
+/// (what rosbag2's `zstd_fast` storage preset asks for). Replay output is mostly f64 arrays, which
+/// compress poorly at any level: on the 7-joint replay bench 690 B/sample at zstd's default 3,
+/// 834 B/sample at −5, ~1.35 KB uncompressed, while compression takes ~3× less time at −5 than
+/// at 3 (perf: 37 % → 12 % of the replay). Chunk sizes are unaffected (counted uncompressed).
+pub const ZSTD_LEVEL: i32 = -5;
+
 /// The Header record's `library`: fixed, so files do not depend on anything but their content.
 pub const LIBRARY: &str = concat!("hodyn ", env!("CARGO_PKG_VERSION"), " (mcap-rust)");
 
@@ -63,7 +70,9 @@ impl<W: Write + Seek> BagWriter<W> {
             .chunk_size(Some(CHUNK_SIZE_BYTES))
             // Multi-threaded zstd keeps the open chunk inside the worker threads, so a kill
             // would lose it even after flush(); single-threaded streams it to the file.
-            .compression_threads(0);
+            .compression_threads(0)
+            // mcap takes the level as u32 and hands it to zstd `as i32`: the cast round-trips.
+            .compression_level(ZSTD_LEVEL as u32);
         let mcap = options.create(out).map_err(|cause| BagError::Mcap {
             context: format!("{name}: writing the MCAP header"),
             cause,
@@ -183,26 +192,33 @@ impl<W: Write + Seek> BagWriter<W> {
         msg: &T,
         stamp_ns: u64,
     ) -> Result<(), BagError> {
-        match self.topics.get(topic) {
-            Some(existing) if existing.type_name != T::TYPE_NAME => {
-                return Err(BagError::TopicTypeConflict {
-                    topic: topic.to_string(),
-                    registered: existing.type_name.clone(),
-                    requested: T::TYPE_NAME.to_string(),
-                });
-            }
-            Some(_) => {}
-            None => self.add_topic::<T>(topic, &QosProfile::RELIABLE)?,
+        // One map lookup per message on the hot path (the topic exists after its first one).
+        let Some(entry) = self.topics.get_mut(topic) else {
+            self.add_topic::<T>(topic, &QosProfile::RELIABLE)?;
+            return self.write(topic, msg, stamp_ns);
+        };
+        if entry.type_name != T::TYPE_NAME {
+            return Err(BagError::TopicTypeConflict {
+                topic: topic.to_string(),
+                registered: entry.type_name.clone(),
+                requested: T::TYPE_NAME.to_string(),
+            });
         }
-        let mut payload = std::mem::take(&mut self.payload);
-        payload.clear();
-        let encoded = msgs::encode_cdr_into(msg, &mut payload).map_err(|cause| BagError::Cdr {
+        self.payload.clear();
+        msgs::encode_cdr_into(msg, &mut self.payload).map_err(|cause| BagError::Cdr {
             topic: topic.to_string(),
             cause,
-        });
-        let result = encoded.and_then(|()| self.write_cdr(topic, &payload, stamp_ns));
-        self.payload = payload;
-        result
+        })?;
+        write_message(
+            &mut self.mcap,
+            &self.name,
+            entry,
+            topic,
+            &self.payload,
+            stamp_ns,
+        )?;
+        self.messages_written += 1;
+        Ok(())
     }
 
     /// Writes an already encoded CDR payload (encapsulation header included) on an added topic.
@@ -210,17 +226,7 @@ impl<W: Write + Seek> BagWriter<W> {
         let Some(entry) = self.topics.get_mut(topic) else {
             return Err(BagError::UnknownTopic(topic.to_string()));
         };
-        let header = MessageHeader {
-            channel_id: entry.channel_id,
-            sequence: entry.next_sequence,
-            log_time: stamp_ns,
-            publish_time: stamp_ns,
-        };
-        entry.next_sequence = entry.next_sequence.wrapping_add(1);
-        let context = format!("{}: writing a message on {topic}", self.name);
-        self.mcap
-            .write_to_known_channel(&header, cdr)
-            .map_err(|cause| BagError::Mcap { context, cause })?;
+        write_message(&mut self.mcap, &self.name, entry, topic, cdr, stamp_ns)?;
         self.messages_written += 1;
         Ok(())
     }
@@ -253,4 +259,28 @@ impl<W: Write + Seek> BagWriter<W> {
         })?;
         Ok(out)
     }
+}
+
+/// One message record on `entry`'s channel, log time = publish time = `stamp_ns`.
+fn write_message<W: Write + Seek>(
+    mcap: &mut mcap::Writer<W>,
+    name: &str,
+    entry: &mut Topic,
+    topic: &str,
+    cdr: &[u8],
+    stamp_ns: u64,
+) -> Result<(), BagError> {
+    let header = MessageHeader {
+        channel_id: entry.channel_id,
+        sequence: entry.next_sequence,
+        log_time: stamp_ns,
+        publish_time: stamp_ns,
+    };
+    entry.next_sequence = entry.next_sequence.wrapping_add(1);
+    mcap.write_to_known_channel(&header, cdr)
+        .map_err(|cause| BagError::Mcap {
+            // (Formatted only on failure: the path is hot.)
+            context: format!("{name}: writing a message on {topic}"),
+            cause,
+        })
 }

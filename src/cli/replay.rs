@@ -73,14 +73,19 @@ pub const COMPARED_TOPICS: [&str; 5] = [
     "/segments",
 ];
 
+/// The OUT topic of each output kind ([`Output::kind`], namespace `/`).
+const OUTPUT_TOPICS: [&str; 6] = [
+    "/joint_higher_derivatives",
+    "/acceleration_energies",
+    "/higher_order_torques",
+    "/estimated_joint_states",
+    "/segments",
+    "/diagnostics",
+];
+
 /// The OUT topic of an output (namespace `/`).
-pub fn output_topic(output: &Output) -> String {
-    let topic = output.topic();
-    if topic.starts_with('/') {
-        topic.to_owned()
-    } else {
-        format!("/{topic}")
-    }
+pub fn output_topic(output: &Output) -> &'static str {
+    OUTPUT_TOPICS[output.kind()]
 }
 
 /// Reads the parameters of node `/hodyn` from a params file (or the defaults).
@@ -125,12 +130,12 @@ fn write_output<W: std::io::Write + std::io::Seek>(
 ) -> anyhow::Result<()> {
     let topic = output_topic(output);
     match output {
-        Output::Derivatives(m) => writer.write(&topic, m, log_time_ns),
-        Output::Energies(m) => writer.write(&topic, m, log_time_ns),
-        Output::Torques(m) => writer.write(&topic, m, log_time_ns),
-        Output::JointState(m) => writer.write(&topic, m, log_time_ns),
-        Output::Segments(m) => writer.write(&topic, m, log_time_ns),
-        Output::Diagnostics(m) => writer.write(&topic, m, log_time_ns),
+        Output::Derivatives(m) => writer.write(topic, m, log_time_ns),
+        Output::Energies(m) => writer.write(topic, m, log_time_ns),
+        Output::Torques(m) => writer.write(topic, m, log_time_ns),
+        Output::JointState(m) => writer.write(topic, m, log_time_ns),
+        Output::Segments(m) => writer.write(topic, m, log_time_ns),
+        Output::Diagnostics(m) => writer.write(topic, m, log_time_ns),
     }?;
     Ok(())
 }
@@ -185,7 +190,7 @@ pub fn run(args: &ReplayArgs) -> anyhow::Result<ExitCode> {
     let progress = progress_bar(reader.message_count());
     let mut outputs = Vec::new();
     let mut samples_in = 0u64;
-    let mut per_topic: BTreeMap<String, u64> = BTreeMap::new();
+    let mut per_kind = [0u64; OUTPUT_TOPICS.len()];
     let mut last_log_time = 0u64;
     let mut read_error = None;
     let mut input_channels = Vec::new();
@@ -226,7 +231,7 @@ pub fn run(args: &ReplayArgs) -> anyhow::Result<ExitCode> {
         }
         writer.write_cdr(&channel.topic, &message.data, message.log_time_ns)?;
         last_log_time = message.log_time_ns;
-        outputs.clear();
+        pipeline.recycle(&mut outputs);
         match message.decode::<JointAccelerations>() {
             Ok(sample) => {
                 let _ = pipeline.process(&sample, &mut outputs);
@@ -237,16 +242,22 @@ pub fn run(args: &ReplayArgs) -> anyhow::Result<ExitCode> {
         }
         for output in &outputs {
             write_output(&mut writer, output, message.log_time_ns)?;
-            *per_topic.entry(output_topic(output)).or_default() += 1;
+            per_kind[output.kind()] += 1;
         }
     }
-    outputs.clear();
+    pipeline.recycle(&mut outputs);
     pipeline.finish(&mut outputs);
     for output in &outputs {
         write_output(&mut writer, output, last_log_time)?;
-        *per_topic.entry(output_topic(output)).or_default() += 1;
+        per_kind[output.kind()] += 1;
     }
     writer.finish()?;
+    let per_topic: BTreeMap<String, u64> = OUTPUT_TOPICS
+        .iter()
+        .zip(per_kind)
+        .filter(|&(_, count)| count > 0)
+        .map(|(topic, count)| (topic.to_string(), count))
+        .collect();
     if let Some(bar) = progress {
         bar.finish_and_clear();
     }

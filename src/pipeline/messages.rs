@@ -1,5 +1,7 @@
 //! Output messages from fitted derivatives and the dynamics: one builder per message type,
-//! arrays in the tracked joint order.
+//! arrays in the tracked joint order. The `fill_*` forms overwrite a spent message of the same
+//! type (see [`super::Pipeline::recycle`]) so the per-sample path reuses its buffers; they give
+//! exactly the values of the allocating forms.
 
 use crate::dynamics::{self, Data, JointDerivatives, Model};
 use crate::msgs::builtin_interfaces::msg::Time;
@@ -18,6 +20,89 @@ pub(super) fn header(stamp_ns: i64, frame_id: &str) -> Header {
     }
 }
 
+fn fill_header(header: &mut Header, stamp_ns: i64, frame_id: &str) {
+    header.stamp = Time::from_nanos(stamp_ns);
+    header.frame_id.clear();
+    header.frame_id.push_str(frame_id);
+}
+
+/// `out` ← `values`, reusing its buffer.
+fn fill(out: &mut Vec<f64>, values: impl Iterator<Item = f64>) {
+    out.clear();
+    out.extend(values);
+}
+
+pub(super) fn fill_derivatives(
+    m: &mut JointHigherDerivatives,
+    stamp_ns: i64,
+    frame_id: &str,
+    joints: &[String],
+    d: &[Derivatives],
+) {
+    fill_header(&mut m.header, stamp_ns, frame_id);
+    fill_names(&mut m.name, joints);
+    fill(&mut m.position, d.iter().map(|x| x[0]));
+    fill(&mut m.velocity, d.iter().map(|x| x[1]));
+    fill(&mut m.acceleration, d.iter().map(|x| x[2]));
+    fill(&mut m.jerk, d.iter().map(|x| x[3]));
+    fill(&mut m.snap, d.iter().map(|x| x[4]));
+    fill(&mut m.crackle, d.iter().map(|x| x[5]));
+}
+
+/// JointState without effort; the caller fills `effort` (empty when spline-only).
+pub(super) fn fill_joint_state(
+    m: &mut JointState,
+    stamp_ns: i64,
+    frame_id: &str,
+    joints: &[String],
+    d: &[Derivatives],
+) {
+    fill_header(&mut m.header, stamp_ns, frame_id);
+    fill_names(&mut m.name, joints);
+    fill(&mut m.position, d.iter().map(|x| x[0]));
+    fill(&mut m.velocity, d.iter().map(|x| x[1]));
+    m.effort.clear();
+}
+
+/// Entry `index` of `out` ← the segment of `joint` in `span`: overwrites a spent entry or
+/// appends (the caller truncates to the entries used).
+pub(super) fn fill_segment(
+    out: &mut Vec<SegmentMsg>,
+    index: usize,
+    joint: &str,
+    span: &SpanRef<'_>,
+    joint_index: usize,
+) {
+    let start = Time::from_nanos(span.start_ns);
+    let duration = span.duration_ns as f64 * 1e-9;
+    let coefficients = span.coefficients[joint_index];
+    match out.get_mut(index) {
+        Some(m) => {
+            m.joint.clear();
+            m.joint.push_str(joint);
+            m.start = start;
+            m.duration = duration;
+            m.coefficients = coefficients;
+        }
+        None => out.push(SegmentMsg {
+            joint: joint.to_owned(),
+            start,
+            duration,
+            coefficients,
+        }),
+    }
+}
+
+/// `out` ← `names`, reusing the buffers of the strings already there.
+fn fill_names(out: &mut Vec<String>, names: &[String]) {
+    out.truncate(names.len());
+    let reused = out.len();
+    for (o, name) in out.iter_mut().zip(names) {
+        o.clone_from(name);
+    }
+    out.extend_from_slice(&names[reused..]);
+}
+
 pub(super) fn derivatives(
     header: Header,
     joints: &[String],
@@ -33,21 +118,6 @@ pub(super) fn derivatives(
         jerk: order(3),
         snap: order(4),
         crackle: order(5),
-    }
-}
-
-pub(super) fn joint_state(
-    header: Header,
-    joints: &[String],
-    d: &[Derivatives],
-    effort: Vec<f64>,
-) -> JointState {
-    JointState {
-        header,
-        name: joints.to_vec(),
-        position: d.iter().map(|x| x[0]).collect(),
-        velocity: d.iter().map(|x| x[1]).collect(),
-        effort,
     }
 }
 
@@ -165,6 +235,50 @@ impl Robot {
             effort: self.tracked(&out.effort),
             effort_first_derivative: self.tracked(&out.effort_first_derivative),
             effort_second_derivative: self.tracked(&out.effort_second_derivative),
+        }
+    }
+
+    /// [`energies`](Self::energies) into a spent message.
+    pub fn fill_energies(
+        &self,
+        m: &mut AccelerationEnergies,
+        stamp_ns: i64,
+        frame_id: &str,
+        out: &dynamics::Output,
+    ) {
+        fill_header(&mut m.header, stamp_ns, frame_id);
+        m.kinetic = out.energy[0];
+        m.first_order = out.energy[1];
+        m.second_order = out.energy[2];
+        m.third_order = out.energy[3];
+        fill_names(&mut m.link_name, &self.link_names);
+        let per = &out.energy_per_body;
+        fill(&mut m.kinetic_per_link, per.iter().map(|e| e[0]));
+        fill(&mut m.first_order_per_link, per.iter().map(|e| e[1]));
+        fill(&mut m.second_order_per_link, per.iter().map(|e| e[2]));
+        fill(&mut m.third_order_per_link, per.iter().map(|e| e[3]));
+    }
+
+    /// [`torques`](Self::torques) into a spent message.
+    pub fn fill_torques(
+        &self,
+        m: &mut HigherOrderTorques,
+        stamp_ns: i64,
+        frame_id: &str,
+        joints: &[String],
+        out: &dynamics::Output,
+    ) {
+        fill_header(&mut m.header, stamp_ns, frame_id);
+        fill_names(&mut m.name, joints);
+        for (to, from) in [
+            (&mut m.effort, &out.effort),
+            (&mut m.effort_first_derivative, &out.effort_first_derivative),
+            (
+                &mut m.effort_second_derivative,
+                &out.effort_second_derivative,
+            ),
+        ] {
+            fill(to, self.model_index.iter().map(|&k| from[k]));
         }
     }
 }

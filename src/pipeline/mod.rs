@@ -161,6 +161,30 @@ struct Held {
 
 const NS_PER_S: i64 = 1_000_000_000;
 
+/// Spent output messages handed back through [`Pipeline::recycle`]: the builders overwrite them
+/// instead of allocating names and arrays for every output.
+#[derive(Default)]
+struct Spares {
+    derivatives: Vec<JointHigherDerivatives>,
+    energies: Vec<AccelerationEnergies>,
+    torques: Vec<HigherOrderTorques>,
+    joint_states: Vec<JointState>,
+    segments: Vec<SegmentArray>,
+}
+
+impl Spares {
+    /// Spares kept per type: more than one sample's outputs (a grid rate above the sample rate
+    /// or the end of a fit emit several), bounded so a caller recycling much at once cannot
+    /// grow memory.
+    const MAX_PER_TYPE: usize = 64;
+
+    fn keep<T>(pool: &mut Vec<T>, message: T) {
+        if pool.len() < Self::MAX_PER_TYPE {
+            pool.push(message);
+        }
+    }
+}
+
 /// The deterministic core of hodyn: see the module documentation.
 pub struct Pipeline {
     config: HodynConfig,
@@ -192,6 +216,7 @@ pub struct Pipeline {
     order: Vec<usize>,
     accelerations: Vec<f64>,
     derivatives: Vec<Derivatives>,
+    spares: Spares,
 }
 
 impl Pipeline {
@@ -266,6 +291,7 @@ impl Pipeline {
             order: Vec::new(),
             accelerations: Vec::new(),
             derivatives: Vec::new(),
+            spares: Spares::default(),
         };
         if !joints.is_empty() {
             pipeline.adopt_joints(joints);
@@ -329,6 +355,23 @@ impl Pipeline {
         }
         self.counters.outputs += (out.len() - before) as u64;
         result
+    }
+
+    /// Empties `outputs`, keeping its messages for reuse by later outputs (instead of
+    /// `outputs.clear()`): the per-sample path then allocates nothing for names and arrays.
+    /// Optional; the outputs' values are the same either way.
+    pub fn recycle(&mut self, outputs: &mut Vec<Output>) {
+        let spares = &mut self.spares;
+        for output in outputs.drain(..) {
+            match output {
+                Output::Derivatives(m) => Spares::keep(&mut spares.derivatives, m),
+                Output::Energies(m) => Spares::keep(&mut spares.energies, m),
+                Output::Torques(m) => Spares::keep(&mut spares.torques, m),
+                Output::JointState(m) => Spares::keep(&mut spares.joint_states, m),
+                Output::Segments(m) => Spares::keep(&mut spares.segments, m),
+                Output::Diagnostics(_) => {}
+            }
+        }
     }
 
     /// Counts an input the adapter could not decode (reason `malformed_cdr`) and returns the
@@ -566,28 +609,26 @@ impl Pipeline {
                 }
             }
         }
-        let header = messages::header(stamp_ns, &self.frame_id);
-        out.push(Output::Derivatives(messages::derivatives(
-            header.clone(),
-            &self.joints,
-            &self.derivatives,
-        )));
-        let mut effort = Vec::new();
+        let (frame_id, joints, d) = (&self.frame_id, &self.joints, &self.derivatives);
+        let spares = &mut self.spares;
+        let mut derivatives = spares.derivatives.pop().unwrap_or_default();
+        messages::fill_derivatives(&mut derivatives, stamp_ns, frame_id, joints, d);
+        out.push(Output::Derivatives(derivatives));
+        let mut joint_state = spares.joint_states.pop().unwrap_or_default();
+        messages::fill_joint_state(&mut joint_state, stamp_ns, frame_id, joints, d);
         if let Some(robot) = &mut self.robot
-            && robot.evaluate(&self.derivatives)
+            && robot.evaluate(d)
         {
             let dynamics = robot.output();
-            out.push(Output::Energies(robot.energies(header.clone(), dynamics)));
-            let torques = robot.torques(header.clone(), &self.joints, dynamics);
-            effort.clone_from(&torques.effort);
+            let mut energies = spares.energies.pop().unwrap_or_default();
+            robot.fill_energies(&mut energies, stamp_ns, frame_id, dynamics);
+            out.push(Output::Energies(energies));
+            let mut torques = spares.torques.pop().unwrap_or_default();
+            robot.fill_torques(&mut torques, stamp_ns, frame_id, joints, dynamics);
+            joint_state.effort.extend_from_slice(&torques.effort);
             out.push(Output::Torques(torques));
         }
-        out.push(Output::JointState(messages::joint_state(
-            header,
-            &self.joints,
-            &self.derivatives,
-            effort,
-        )));
+        out.push(Output::JointState(joint_state));
     }
 
     /// The SegmentArray of the `settled` newest segments.
@@ -597,27 +638,35 @@ impl Pipeline {
             return;
         }
         // The newest `settled` spans: the ring's tail, and (if the ring overflowed in this
-        // push) the outbox's tail before it. Walk from the end: the ring holds up to `window`.
+        // push) the outbox's tail before it, oldest first.
         let in_ring = fit.settled_segments().len();
         let from_ring = settled.min(in_ring);
         let from_outbox = (settled - from_ring).min(fit.dropped_segments().len());
-        let mut spans: Vec<_> = fit.settled_segments().rev().take(from_ring).collect();
-        spans.extend(fit.dropped_segments().rev().take(from_outbox));
-        let mut segments = Vec::with_capacity(spans.len() * self.joints.len());
+        let spans = from_outbox + from_ring;
+        let joints = self.joints.len();
+        let mut array = self.spares.segments.pop().unwrap_or_default();
+        array.segments.truncate(spans * joints);
+        array.segments.resize_with(spans * joints, Default::default);
+        // Walk both from the newest (the ring holds up to `window`: never skip through it).
+        let newest_first = fit
+            .settled_segments()
+            .rev()
+            .take(from_ring)
+            .chain(fit.dropped_segments().rev().take(from_outbox));
         let mut end_ns = 0;
-        for span in spans.iter().rev() {
+        for (age, span) in newest_first.enumerate() {
+            let first = (spans - 1 - age) * joints;
             for (j, name) in self.joints.iter().enumerate() {
-                segments.push(messages::segment(name, span, j));
+                messages::fill_segment(&mut array.segments, first + j, name, &span, j);
             }
             end_ns = end_ns.max(span.start_ns + span.duration_ns);
         }
-        if segments.is_empty() {
+        if spans == 0 || joints == 0 {
+            Spares::keep(&mut self.spares.segments, array);
             return;
         }
-        out.push(Output::Segments(SegmentArray {
-            header: messages::header(end_ns, &self.frame_id),
-            segments,
-        }));
+        array.header = messages::header(end_ns, &self.frame_id);
+        out.push(Output::Segments(array));
     }
 
     fn diagnostics_due(&mut self, stamp_ns: i64, out: &mut Vec<Output>) {
