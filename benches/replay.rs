@@ -4,7 +4,8 @@
 //! pipeline, write the input and every output into a new MCAP (zstd chunks) and finish it.
 //! Goals (issue 4): ≥ 300 k samples/s spline-only, ≥ 100 k samples/s with full outputs.
 //! `pipeline_only_*`: the same samples through the pipeline alone (decoded, no MCAP), to show
-//! where the time goes.
+//! where the time goes. `benches/replay_side_by_side.sh` runs this and the rosbags + scipy
+//! script on the same input and prints the ratio.
 
 use std::hint::black_box;
 use std::io::Cursor;
@@ -131,6 +132,10 @@ fn bench(c: &mut Criterion) {
     let joints = model.joint_names().to_vec();
     assert_eq!(joints.len(), 7);
     let input = input_bag(&joints);
+    // benches/replay_side_by_side.sh gives the Python script the same input.
+    if let Ok(path) = std::env::var("HODYN_REPLAY_BENCH_INPUT") {
+        std::fs::write(&path, &input).expect("writing HODYN_REPLAY_BENCH_INPUT");
+    }
     let bytes = replay(&input, None);
     eprintln!(
         "output {} bytes, {:.0} per sample",
