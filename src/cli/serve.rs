@@ -85,6 +85,8 @@ pub async fn termination_signal() {
 pub fn run(args: ServeArgs) -> anyhow::Result<ExitCode> {
     let ros_args = parse_ros_args(&args.ros_args)?;
     let dds = DdsEnvironment::from_env()?;
+    // Multi-threaded, 2 workers: measured against current_thread and 1 worker with
+    // benches/latency.rs (2026-12-14): the same median within noise on this 2-core machine.
     let runtime = tokio::runtime::Builder::new_multi_thread()
         .worker_threads(2)
         .enable_all()
@@ -123,6 +125,17 @@ pub fn run(args: ServeArgs) -> anyhow::Result<ExitCode> {
             None => String::new(),
         }
     );
+    if summary.received > 0 {
+        let stages: Vec<String> = summary
+            .stages
+            .iter()
+            .map(|s| format!("{} {:.0}/{:.0}", s.name, s.p50_us, s.p99_us))
+            .collect();
+        eprintln!(
+            "hodyn serve stages (p50/p99 µs over the last samples): {}",
+            stages.join(", ")
+        );
+    }
     runtime.shutdown_timeout(std::time::Duration::from_millis(500));
     Ok(ExitCode::SUCCESS)
 }

@@ -245,6 +245,35 @@ ros_messages!(
     msgs::hodyn_msgs::srv::Reset_Response,
 );
 
+/// A message encoded once as CDR (little endian, 4-byte encapsulation header included, as
+/// [`msgs::encode_cdr`] writes it), published as those bytes: RustDDS's serializer writes the
+/// body verbatim, so the wire payload equals that of publishing the message itself, and the
+/// same bytes can go to the recorder. Shared so the caller gets its buffer back for the next
+/// message once `publish` returned.
+#[derive(Clone, Debug, Default)]
+pub struct EncodedCdr(pub std::sync::Arc<Vec<u8>>);
+
+impl serde::Serialize for EncodedCdr {
+    fn serialize<S: serde::Serializer>(&self, serializer: S) -> Result<S::Ok, S::Error> {
+        use serde::ser::SerializeTuple;
+        let body = self.0.get(msgs::CDR_LE_HEADER.len()..).unwrap_or_default();
+        // 8-byte words at offsets that are multiples of 8 from the body's start, so the CDR
+        // serializer adds no padding: the bytes come out as they went in, 8 per call.
+        let words = body.chunks_exact(8);
+        let tail = words.remainder();
+        let mut tuple = serializer.serialize_tuple(words.len() + tail.len())?;
+        for word in words {
+            let mut w = [0u8; 8];
+            w.copy_from_slice(word);
+            tuple.serialize_element(&u64::from_le_bytes(w))?;
+        }
+        for byte in tail {
+            tuple.serialize_element(byte)?;
+        }
+        tuple.end()
+    }
+}
+
 /// `pkg/msg/Type` → ros2-client's MessageTypeName.
 pub fn message_type_name<T: msgs::RosMessage>() -> ros2_client::MessageTypeName {
     let mut parts = T::TYPE_NAME.split('/');
@@ -256,6 +285,33 @@ pub fn message_type_name<T: msgs::RosMessage>() -> ros2_client::MessageTypeName 
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn encoded_cdr_is_published_as_the_message_itself() {
+        use crate::msgs::hodyn_msgs::msg::JointHigherDerivatives;
+        use rustdds::no_key::SerializerAdapter;
+        use rustdds::serialization::CDRSerializerAdapter;
+        // Odd lengths (a 3-letter frame id, 3 joints) so padding and the byte tail both occur.
+        let msg = JointHigherDerivatives {
+            header: crate::msgs::std_msgs::msg::Header {
+                stamp: crate::msgs::builtin_interfaces::msg::Time::from_nanos(1_234_567_891),
+                frame_id: "abc".into(),
+            },
+            name: vec!["j1".into(), "joint_2".into(), "j".into()],
+            jerk: vec![1.0, -2.5, 3.25],
+            snap: vec![0.5; 3],
+            ..Default::default()
+        };
+        let direct =
+            CDRSerializerAdapter::<JointHigherDerivatives>::to_bytes(&msg).expect("direct");
+        let encoded = crate::msgs::encode_cdr(&msg).expect("encode");
+        let raw = CDRSerializerAdapter::<EncodedCdr>::to_bytes(&EncodedCdr(std::sync::Arc::new(
+            encoded.clone(),
+        )))
+        .expect("raw");
+        assert_eq!(raw, direct);
+        assert_eq!(&encoded[4..], &direct[..]);
+    }
 
     #[test]
     fn names_resolve_like_rcl() {

@@ -147,6 +147,57 @@ pub struct RunSummary {
     pub recording: Option<RecordingSummary>,
     pub processing_p50_us: f64,
     pub processing_p99_us: f64,
+    /// Where an input sample's time goes, p50/p99 (µs) per stage, in order: see [`Stages`].
+    pub stages: Vec<StageSummary>,
+}
+
+/// One stage of an input sample's way through the node.
+#[derive(Clone, Debug, PartialEq)]
+pub struct StageSummary {
+    pub name: &'static str,
+    pub p50_us: f64,
+    pub p99_us: f64,
+}
+
+/// Per-sample stage times (ns) of the input path, for the closing summary and benchmarks.
+/// `dds_receive`: the publisher's source timestamp → RustDDS stored the sample (wall clock,
+/// both on this machine); `wake`: stored → this task handles it; `process`: the core;
+/// `publish`: every output handed to DDS.
+struct Stages {
+    rings: [TimingRing; 4],
+}
+
+impl Stages {
+    const NAMES: [&'static str; 4] = ["dds_receive", "wake", "process", "publish"];
+
+    fn new() -> Self {
+        Self {
+            rings: std::array::from_fn(|_| TimingRing::new()),
+        }
+    }
+
+    fn summary(&mut self) -> Vec<StageSummary> {
+        Self::NAMES
+            .iter()
+            .zip(&mut self.rings)
+            .map(|(name, ring)| {
+                let (p50_us, p99_us) = ring.percentiles_us();
+                StageSummary {
+                    name,
+                    p50_us,
+                    p99_us,
+                }
+            })
+            .collect()
+    }
+}
+
+/// Wall clock, ns since the Unix epoch (RustDDS's timestamps are on this clock).
+fn wall_clock_ns() -> i64 {
+    std::time::SystemTime::now()
+        .duration_since(std::time::UNIX_EPOCH)
+        .map(|d| d.as_nanos() as i64)
+        .unwrap_or(0)
 }
 
 /// Node name, namespace and the merged parameter values from params files and `-p`.
@@ -189,49 +240,44 @@ pub fn model_from_urdf(urdf: &str, config: &HodynConfig) -> Result<Model, String
     Model::from_urdf_str(urdf, &model_config).map_err(|e| e.to_string())
 }
 
+/// The output publishers, indexed by [`Published::kind`]. Each message is encoded once: the
+/// same bytes are published and (with a recorder) recorded.
 struct Outputs {
-    derivatives: Publisher<JointHigherDerivatives>,
-    energies: Publisher<AccelerationEnergies>,
-    torques: Publisher<HigherOrderTorques>,
-    joint_state: Publisher<JointState>,
-    segments: Publisher<SegmentArray>,
-    diagnostics: Publisher<DiagnosticArray>,
+    writers: [Publisher<dds::EncodedCdr>; 6],
     /// Recording topic names, in the order of [`Published::TOPICS`]: `/<topic>` whatever the
     /// node's namespace, as `hodyn replay` writes its outputs, so `hodyn replay live.mcap
     /// --expect live.mcap` compares like with like.
     names: [String; 6],
+    /// The encoding buffer, reused while nothing keeps the bytes (RustDDS copies them during
+    /// `publish`, so the Arc is unique again when it returns).
+    scratch: Arc<Vec<u8>>,
     errors: u64,
     count: u64,
 }
 
 impl Outputs {
-    /// Publishes `p`; with a recorder, records it at `log_time_ns` (that of the input that
-    /// caused it, as `hodyn replay` writes it).
-    fn publish(&mut self, p: Published, recorder: Option<&Recorder>, log_time_ns: u64) {
-        if let Some(rec) = recorder {
-            let topic = &self.names[p.kind()];
-            let stamp = log_time_ns;
-            match &p {
-                Published::Derivatives(m) => rec.record(topic, m, stamp),
-                Published::Energies(m) => rec.record(topic, m, stamp),
-                Published::Torques(m) => rec.record(topic, m, stamp),
-                Published::JointState(m) => rec.record(topic, m, stamp),
-                Published::Segments(m) => rec.record(topic, m, stamp),
-                Published::Diagnostics(m) => rec.record(topic, m, stamp),
-            }
-        }
-        let ok = match p {
-            Published::Derivatives(m) => self.derivatives.publish(m).is_ok(),
-            Published::Energies(m) => self.energies.publish(m).is_ok(),
-            Published::Torques(m) => self.torques.publish(m).is_ok(),
-            Published::JointState(m) => self.joint_state.publish(m).is_ok(),
-            Published::Segments(m) => self.segments.publish(m).is_ok(),
-            Published::Diagnostics(m) => self.diagnostics.publish(m).is_ok(),
+    /// Encodes and publishes `p`; with `keep`, returns the encoded bytes (for the recorder).
+    fn publish(&mut self, p: &Published, keep: bool) -> Option<Vec<u8>> {
+        let buffer = Arc::make_mut(&mut self.scratch);
+        buffer.clear();
+        let encoded = match p {
+            Published::Derivatives(m) => msgs::encode_cdr_into(m, buffer),
+            Published::Energies(m) => msgs::encode_cdr_into(m, buffer),
+            Published::Torques(m) => msgs::encode_cdr_into(m, buffer),
+            Published::JointState(m) => msgs::encode_cdr_into(m, buffer),
+            Published::Segments(m) => msgs::encode_cdr_into(m, buffer),
+            Published::Diagnostics(m) => msgs::encode_cdr_into(m, buffer),
         };
         self.count += 1;
-        if !ok {
+        if encoded.is_err() {
+            self.errors += 1;
+            return None;
+        }
+        let payload = dds::EncodedCdr(Arc::clone(&self.scratch));
+        if self.writers[p.kind()].publish(payload).is_err() {
             self.errors += 1;
         }
+        keep.then(|| std::mem::take(Arc::make_mut(&mut self.scratch)))
     }
 }
 
@@ -275,6 +321,26 @@ impl TimingRing {
             self.scratch[i] as f64 / 1e3
         };
         (at(0.5), at(0.99))
+    }
+}
+
+/// The demo's status line: the latest derivatives, E1 and Q' of the first joint.
+fn update_live_outputs(live: &Mutex<LiveStatus>, out: &[Published]) {
+    let Ok(mut l) = live.lock() else { return };
+    for p in out {
+        match p {
+            Published::Derivatives(d) => {
+                l.latest_jerk = d.jerk.first().copied();
+                l.latest_snap = d.snap.first().copied();
+                l.peak_jerk = l.peak_jerk.max(l.latest_jerk.unwrap_or(0.0).abs());
+                l.peak_snap = l.peak_snap.max(l.latest_snap.unwrap_or(0.0).abs());
+            }
+            Published::Energies(e) => l.latest_e1 = Some(e.first_order),
+            Published::Torques(t) => {
+                l.latest_q_dot = t.effort_first_derivative.first().copied();
+            }
+            _ => {}
+        }
     }
 }
 
@@ -357,18 +423,22 @@ pub async fn run(
     macro_rules! out {
         ($name:expr, $t:ty) => {{
             let t = topic!($name, $t, &reliable);
-            node.create_publisher::<$t>(&t, Some(reliable.clone()))
+            node.create_publisher::<dds::EncodedCdr>(&t, Some(reliable.clone()))
                 .map_err(create_err(format!("publisher {}", resolver.resolve($name))))?
         }};
     }
+    // In the order of Published::TOPICS (kind()).
     let mut outputs = Outputs {
-        derivatives: out!(topics::DERIVATIVES, JointHigherDerivatives),
-        energies: out!(topics::ENERGIES, AccelerationEnergies),
-        torques: out!(topics::TORQUES, HigherOrderTorques),
-        joint_state: out!(topics::JOINT_STATE, JointState),
-        segments: out!(topics::SEGMENTS, SegmentArray),
-        diagnostics: out!(topics::DIAGNOSTICS, DiagnosticArray),
+        writers: [
+            out!(topics::DERIVATIVES, JointHigherDerivatives),
+            out!(topics::ENERGIES, AccelerationEnergies),
+            out!(topics::TORQUES, HigherOrderTorques),
+            out!(topics::JOINT_STATE, JointState),
+            out!(topics::SEGMENTS, SegmentArray),
+            out!(topics::DIAGNOSTICS, DiagnosticArray),
+        ],
         names: Published::TOPICS.map(|n| format!("/{}", n.trim_start_matches('/'))),
+        scratch: Arc::new(Vec::with_capacity(4096)),
         errors: 0,
         count: 0,
     };
@@ -557,7 +627,9 @@ pub async fn run(
     diagnostics_timer.set_missed_tick_behavior(tokio::time::MissedTickBehavior::Delay);
 
     let mut out: Vec<Published> = Vec::with_capacity(16);
+    let mut to_record: Vec<(usize, Vec<u8>)> = Vec::with_capacity(16);
     let mut timing = TimingRing::new();
+    let mut stages = Stages::new();
     let mut received: u64 = 0;
     let mut last_input_log_ns: u64 = 0;
     let mut rejected: u64 = 0;
@@ -601,7 +673,7 @@ pub async fn run(
             () = &mut shutdown => break,
             sample = input_stream.next() => {
                 let Some(sample) = sample else { break };
-                let (msg, _info) = match sample {
+                let (msg, info) = match sample {
                     Ok(m) => m,
                     Err(e) => {
                         rosout!(node, LogLevel::Warn, "{input_topic_name}: unreadable sample: {e:?}");
@@ -609,46 +681,48 @@ pub async fn run(
                     }
                 };
                 let started = Instant::now();
+                let started_wall_ns = wall_clock_ns();
                 received += 1;
                 ensure_core(&mut core, &mut said_spline_only, &node, &model_text, &config)?;
                 let Some(c) = core.as_mut() else { continue };
                 // The input's log time in the recording: its header stamp (time from stamps
                 // only, so a recording is reproducible).
                 last_input_log_ns = msg.header.stamp.as_nanos().max(0) as u64;
-                if let Some(rec) = &recorder {
-                    rec.record(&input_topic_name, &msg, last_input_log_ns);
-                }
                 out.clear();
                 let processed = c.process(&msg, &mut out);
-                let elapsed_process = started.elapsed();
-                timing.push(elapsed_process.as_nanos() as u64);
+                let processed_at = Instant::now();
+                if let Some(live) = &live {
+                    update_live_outputs(live, &out);
+                }
+                // Publish first; recording and bookkeeping wait until the outputs are on
+                // their way.
+                let keep = recorder.is_some();
+                for p in out.drain(..) {
+                    if let Some(cdr) = outputs.publish(&p, keep) {
+                        to_record.push((p.kind(), cdr));
+                    }
+                }
+                let published_at = Instant::now();
+                if let Some(rec) = &recorder {
+                    rec.record(&input_topic_name, &msg, last_input_log_ns);
+                    for (kind, cdr) in to_record.drain(..) {
+                        rec.record_cdr(&outputs.names[kind], cdr, last_input_log_ns);
+                    }
+                }
+                let ns = |from: Instant, to: Instant| to.saturating_duration_since(from).as_nanos() as u64;
+                if let (Some(source), Some(stored)) = (info.source_timestamp(), info.received_timestamp()) {
+                    let (source, stored) = (source.to_nanos(), stored.to_nanos());
+                    stages.rings[0].push(stored.saturating_sub(source).max(0) as u64);
+                    stages.rings[1].push(started_wall_ns.saturating_sub(stored).max(0) as u64);
+                }
+                stages.rings[2].push(ns(started, processed_at));
+                stages.rings[3].push(ns(processed_at, published_at));
+                timing.push(ns(started, processed_at));
                 if let Err(reason) = processed {
                     rejected += 1;
                     if rejected <= 5 || rejected.is_power_of_two() {
                         rosout!(node, LogLevel::Warn, "{input_topic_name}: sample rejected ({rejected} so far): {reason}");
                     }
-                }
-                if let Some(live) = &live {
-                    if let Ok(mut l) = live.lock() {
-                        for p in &out {
-                            match p {
-                                Published::Derivatives(d) => {
-                                    l.latest_jerk = d.jerk.first().copied();
-                                    l.latest_snap = d.snap.first().copied();
-                                    l.peak_jerk = l.peak_jerk.max(l.latest_jerk.unwrap_or(0.0).abs());
-                                    l.peak_snap = l.peak_snap.max(l.latest_snap.unwrap_or(0.0).abs());
-                                }
-                                Published::Energies(e) => l.latest_e1 = Some(e.first_order),
-                                Published::Torques(t) => {
-                                    l.latest_q_dot = t.effort_first_derivative.first().copied();
-                                }
-                                _ => {}
-                            }
-                        }
-                    }
-                }
-                for p in out.drain(..) {
-                    outputs.publish(p, recorder.as_ref(), last_input_log_ns);
                 }
                 if let Some(live) = &live {
                     if let Ok(mut l) = live.lock() {
@@ -804,7 +878,7 @@ pub async fn run(
                     status,
                 };
                 // Wall-clock status: published, not recorded (replays cannot reproduce it).
-                outputs.publish(Published::Diagnostics(array), None, 0);
+                outputs.publish(&Published::Diagnostics(array), false);
                 if let Some(live) = &live {
                     if let Ok(mut l) = live.lock() {
                         l.input_rate_hz = rate;
@@ -824,8 +898,11 @@ pub async fn run(
     if let Some(c) = core.as_mut() {
         out.clear();
         c.finish(&mut out);
+        let keep = recorder.is_some();
         for p in out.drain(..) {
-            outputs.publish(p, recorder.as_ref(), last_input_log_ns);
+            if let (Some(cdr), Some(rec)) = (outputs.publish(&p, keep), &recorder) {
+                rec.record_cdr(&outputs.names[p.kind()], cdr, last_input_log_ns);
+            }
         }
     }
     let recording = match recorder {
@@ -858,6 +935,7 @@ pub async fn run(
         recording,
         processing_p50_us: p50,
         processing_p99_us: p99,
+        stages: stages.summary(),
     })
 }
 

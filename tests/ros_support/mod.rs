@@ -1,0 +1,341 @@
+//! Shared by the live-node load test (tests/ros_load.rs) and the latency bench
+//! (benches/latency.rs): ros2-client peers on loopback only in a private domain (DESIGN.md §6),
+//! the real `hodyn serve` binary as a child process, paced publishing and /proc readings.
+#![allow(dead_code)]
+
+use std::io::Read;
+use std::path::Path;
+use std::process::{Child, Command, Stdio};
+use std::sync::atomic::{AtomicU64, Ordering};
+use std::time::{Duration, Instant};
+
+use hodyn::dynamics::{Model, ModelConfig};
+use hodyn::msgs::builtin_interfaces::msg::Time;
+use hodyn::msgs::hodyn_msgs::msg::JointAccelerations;
+use hodyn::msgs::std_msgs::msg::Header;
+use hodyn::ros::dds::{self, DdsEnvironment, DiscoveryRange};
+use ros2_client::qos::History;
+use ros2_client::{Context, Name, Node, NodeName, NodeOptions, Publisher, Subscription};
+
+/// First sample's stamp (2026-01-01T00:00:00Z).
+pub const START_NS: i64 = 1_767_225_600_000_000_000;
+/// The 7-joint arm with full dynamics.
+pub const URDF: &str = concat!(
+    env!("CARGO_MANIFEST_DIR"),
+    "/tests/fixtures/dynamics/arm7.urdf"
+);
+
+/// A private domain for this process (DESIGN.md §6), loopback only.
+pub fn loopback_env(base: u16) -> DdsEnvironment {
+    DdsEnvironment {
+        domain_id: base + (std::process::id() % 30) as u16,
+        discovery: DiscoveryRange::Localhost,
+    }
+}
+
+pub fn joint_names() -> Vec<String> {
+    let text = std::fs::read_to_string(URDF).expect("arm7.urdf");
+    Model::from_urdf_str(&text, &ModelConfig::default())
+        .expect("model")
+        .joint_names()
+        .to_vec()
+}
+
+/// Sample `k` of a smooth motion, stamped `START_NS + k · period_ns`.
+pub fn sample(k: i64, period_ns: i64, names: &[String]) -> JointAccelerations {
+    let t = k as f64 * period_ns as f64 * 1e-9;
+    JointAccelerations {
+        header: Header {
+            stamp: Time::from_nanos(START_NS + k * period_ns),
+            frame_id: String::new(),
+        },
+        name: names.to_vec(),
+        acceleration: (0..names.len())
+            .map(|j| (2.0 + j as f64) * (3.0 * t + j as f64).sin())
+            .collect(),
+    }
+}
+
+/// Sample index of a stamp.
+pub fn index_of(stamp_ns: i64, period_ns: i64) -> i64 {
+    (stamp_ns - START_NS).div_euclid(period_ns)
+}
+
+/// A ros2-client node on its own participant, spinner running.
+pub fn peer(dds: &DdsEnvironment, name: &str) -> (Context, Node) {
+    let context = dds.new_context().expect("context");
+    let mut node = context
+        .new_node(
+            NodeName::new("/", name).expect("name"),
+            NodeOptions::new().enable_rosout(false),
+        )
+        .expect("node");
+    let spinner = node.spinner().expect("spinner");
+    tokio::spawn(spinner.spin());
+    (context, node)
+}
+
+/// A reliable publisher with a history of `depth` (deep enough that nothing is replaced before
+/// the reader acknowledged it).
+pub fn publisher<T: ros2_client::Message + hodyn::msgs::RosMessage>(
+    node: &mut Node,
+    topic: &str,
+    depth: usize,
+) -> Publisher<T> {
+    let qos = dds::reliable_qos().history(History::KeepLast { depth });
+    let t = node
+        .create_topic(
+            &Name::parse(topic).expect("name"),
+            dds::message_type_name::<T>(),
+            &qos,
+        )
+        .expect("topic");
+    node.create_publisher(&t, Some(qos)).expect("publisher")
+}
+
+/// A reliable subscription, keep last 1000.
+pub fn subscription<T: ros2_client::Message + hodyn::msgs::RosMessage>(
+    node: &mut Node,
+    topic: &str,
+) -> Subscription<T> {
+    let qos = dds::reliable_qos().history(History::KeepLast { depth: 1000 });
+    let t = node
+        .create_topic(
+            &Name::parse(topic).expect("name"),
+            dds::message_type_name::<T>(),
+            &qos,
+        )
+        .expect("topic");
+    node.create_subscription(&t, Some(qos))
+        .expect("subscription")
+}
+
+/// The `hodyn` binary to run: HODYN_NODE_BIN if set (e.g. an older build, for before/after
+/// comparisons), else a private copy of this build's binary (the shared target directory's
+/// binary may be rebuilt by another checkout while a long run is under way).
+pub fn node_binary() -> std::path::PathBuf {
+    static COPY: std::sync::OnceLock<std::path::PathBuf> = std::sync::OnceLock::new();
+    if let Ok(path) = std::env::var("HODYN_NODE_BIN") {
+        return path.into();
+    }
+    COPY.get_or_init(|| {
+        let dir = std::env::temp_dir().join(format!("hodyn-node-bin-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).expect("temp dir");
+        let copy = dir.join("hodyn");
+        std::fs::copy(env!("CARGO_BIN_EXE_hodyn"), &copy).expect("copy of the hodyn binary");
+        copy
+    })
+    .clone()
+}
+
+/// Removes the private copy of the binary (end of a run).
+pub fn remove_node_binary_copy() {
+    let dir = std::env::temp_dir().join(format!("hodyn-node-bin-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(dir);
+}
+
+/// `hodyn serve` in namespace `ns` with reliable input and the 7-joint arm; records to
+/// `record` if given.
+pub fn spawn_node(dds: &DdsEnvironment, ns: &str, record: Option<&Path>) -> Child {
+    let mut cmd = Command::new(node_binary());
+    cmd.args(["serve", "--ros-args", "-r", &format!("__ns:={ns}")])
+        .args([
+            "-p",
+            "input.qos:=reliable",
+            "-p",
+            &format!("robot_description_file:={URDF}"),
+        ])
+        .env("ROS_DOMAIN_ID", dds.domain_id.to_string())
+        .env("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
+        .env("RUST_LOG", "error")
+        .stdout(Stdio::null())
+        .stderr(Stdio::piped());
+    if let Some(path) = record {
+        cmd.args(["-p", &format!("record.path:={}", path.display())]);
+    }
+    cmd.spawn().expect("hodyn serve starts")
+}
+
+/// What `hodyn serve` said when it stopped.
+#[derive(Debug, Default)]
+pub struct NodeReport {
+    /// `hodyn serve: N samples received, …`
+    pub summary: String,
+    /// `hodyn serve stages (…): dds_receive a/b, wake c/d, process e/f, publish g/h`
+    pub stages: String,
+    pub exited_cleanly: bool,
+}
+
+impl NodeReport {
+    /// The samples the node says it received.
+    pub fn received(&self) -> Option<u64> {
+        self.summary
+            .strip_prefix("hodyn serve: ")?
+            .split_whitespace()
+            .next()?
+            .parse()
+            .ok()
+    }
+}
+
+/// SIGINT, wait (≤ 15 s, then SIGKILL), and the node's closing lines.
+pub fn stop_node(mut child: Child) -> NodeReport {
+    // std has no way to send SIGINT: use kill(1).
+    let _ = Command::new("kill")
+        .args(["-INT", &child.id().to_string()])
+        .status();
+    let deadline = Instant::now() + Duration::from_secs(15);
+    let mut exited_cleanly = false;
+    while Instant::now() < deadline {
+        if let Ok(Some(status)) = child.try_wait() {
+            exited_cleanly = status.success();
+            break;
+        }
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    if child.try_wait().ok().flatten().is_none() {
+        let _ = child.kill();
+        let _ = child.wait();
+    }
+    let mut err = String::new();
+    if let Some(mut e) = child.stderr.take() {
+        let _ = e.read_to_string(&mut err);
+    }
+    let last = |prefix: &str| {
+        err.lines()
+            .rfind(|l| l.starts_with(prefix))
+            .unwrap_or("")
+            .to_owned()
+    };
+    NodeReport {
+        summary: last("hodyn serve: "),
+        stages: last("hodyn serve stages"),
+        exited_cleanly,
+    }
+}
+
+/// CPU time (utime + stime, clock ticks) and VmRSS (kB) of a process or one of its threads.
+pub fn proc_stats(stat_dir: &str) -> (u64, u64) {
+    let stat = std::fs::read_to_string(format!("{stat_dir}/stat")).unwrap_or_default();
+    let after = stat.rsplit_once(')').map(|(_, r)| r).unwrap_or("");
+    let fields: Vec<&str> = after.split_whitespace().collect();
+    let field = |i: usize| {
+        fields
+            .get(i)
+            .and_then(|v| v.parse::<u64>().ok())
+            .unwrap_or(0)
+    };
+    let ticks = field(11) + field(12);
+    let status = std::fs::read_to_string(format!("{stat_dir}/status")).unwrap_or_default();
+    let rss = status
+        .lines()
+        .find(|l| l.starts_with("VmRSS:"))
+        .and_then(|l| l.split_whitespace().nth(1))
+        .and_then(|v| v.parse().ok())
+        .unwrap_or(0);
+    (ticks, rss)
+}
+
+/// CPU ticks of each thread of `pid`, by thread name (threads of one name summed).
+pub fn thread_ticks(pid: u32) -> Vec<(String, u64)> {
+    let mut by_name: Vec<(String, u64)> = Vec::new();
+    let Ok(dir) = std::fs::read_dir(format!("/proc/{pid}/task")) else {
+        return by_name;
+    };
+    for entry in dir.flatten() {
+        let path = entry.path();
+        let name = std::fs::read_to_string(path.join("comm"))
+            .unwrap_or_default()
+            .trim()
+            .to_owned();
+        let (ticks, _) = proc_stats(&path.display().to_string());
+        match by_name.iter_mut().find(|(n, _)| *n == name) {
+            Some((_, t)) => *t += ticks,
+            None => by_name.push((name, ticks)),
+        }
+    }
+    by_name
+}
+
+/// Busy and total jiffies of each CPU (/proc/stat `cpuN` lines).
+pub fn cpu_jiffies() -> Vec<(u64, u64)> {
+    let text = std::fs::read_to_string("/proc/stat").unwrap_or_default();
+    text.lines()
+        .filter(|l| l.starts_with("cpu") && l.as_bytes().get(3).is_some_and(u8::is_ascii_digit))
+        .map(|l| {
+            let v: Vec<u64> = l
+                .split_whitespace()
+                .skip(1)
+                .filter_map(|x| x.parse().ok())
+                .collect();
+            let total: u64 = v.iter().sum();
+            // idle + iowait
+            let idle = v.get(3).copied().unwrap_or(0) + v.get(4).copied().unwrap_or(0);
+            (total - idle, total)
+        })
+        .collect()
+}
+
+/// How a stream is paced and stamped.
+#[derive(Clone, Copy, Debug)]
+pub struct Pacing {
+    pub rate_hz: f64,
+    /// Stamp spacing (may differ from the wall-clock rate).
+    pub period_ns: i64,
+    /// Send instants are stored as ns since this instant.
+    pub base: Instant,
+}
+
+/// Publishes samples `first..first + count` at `pacing.rate_hz` from this (dedicated)
+/// thread: up to 2 kHz it sleeps to ~150 µs before each due time, then spins (a 1 kHz stream
+/// leaves the CPU mostly idle); above, it sleeps until the next due time and publishes what is
+/// due (small bursts, the average rate exact). Stores each send instant in `sent[k]` before
+/// publishing, so a fast reply never finds its send time missing. Returns the publish
+/// failures.
+pub fn publish_paced(
+    publisher: &Publisher<JointAccelerations>,
+    first: i64,
+    count: i64,
+    pacing: Pacing,
+    names: &[String],
+    sent: &[AtomicU64],
+) -> u64 {
+    let interval = Duration::from_secs_f64(1.0 / pacing.rate_hz);
+    let spin = pacing.rate_hz <= 2000.0;
+    let start = Instant::now();
+    let mut failed = 0;
+    for i in 0..count {
+        let due = start + interval.mul_f64(i as f64);
+        let now = Instant::now();
+        if due > now {
+            let ahead = due - now;
+            if spin {
+                if ahead > Duration::from_micros(150) {
+                    std::thread::sleep(ahead - Duration::from_micros(150));
+                }
+                while Instant::now() < due {
+                    std::hint::spin_loop();
+                }
+            } else {
+                std::thread::sleep(ahead);
+            }
+        }
+        let k = first + i;
+        let msg = sample(k, pacing.period_ns, names);
+        if let Some(slot) = sent.get(k as usize) {
+            slot.store(pacing.base.elapsed().as_nanos() as u64, Ordering::Release);
+        }
+        if publisher.publish(msg).is_err() {
+            failed += 1;
+        }
+    }
+    failed
+}
+
+/// p-quantile of sorted values (nearest rank).
+pub fn quantile(sorted: &[f64], q: f64) -> f64 {
+    if sorted.is_empty() {
+        return f64::NAN;
+    }
+    sorted[((sorted.len() - 1) as f64 * q).round() as usize]
+}
