@@ -29,6 +29,20 @@ def qos(depth: int, latched: bool = False):
     )
 
 
+# Discovery on loopback (DESIGN.md §6: no multicast, unicast announcements to 127.0.0.1 only).
+# RustDDS 0.15 announces its participant (SPDP) 100 ms after it starts and then only every 10 s
+# (SPDP_PUBLISH_PERIOD in rustdds/src/discovery/discovery.rs); when it first hears a new
+# participant it answers once, right away. Fast DDS announces 5 times in its first ~0.5 s, then
+# every few seconds. So the peer below is created BEFORE the nodes: each node's first announcement
+# then reaches a participant that already listens, and the peer's own announcements reach the
+# nodes as soon as they listen; previously the peer came up after the nodes, missed their first
+# announcement, and depended on the single one-shot answer: when that was lost on a loaded machine
+# the next chance was the nodes' periodic announcement, 10 s after their start, and endpoint
+# discovery on top of it overran the old 15 s. The deadline below still covers one lost exchange:
+# two RustDDS announcement periods (20 s) plus 5 s for endpoint discovery (SEDP).
+DISCOVERY_TIMEOUT_S = 25.0
+
+
 def test_two_namespaces_no_cross_talk(hodyn_bin, rclpy_contexts, tmp_path):
     import rclpy
     from hodyn_msgs.msg import AccelerationEnergies, JointAccelerations, JointHigherDerivatives
@@ -37,22 +51,10 @@ def test_two_namespaces_no_cross_talk(hodyn_bin, rclpy_contexts, tmp_path):
     from sensor_msgs.msg import JointState
     from std_msgs.msg import String
 
-    nodes = {
-        "/robot_a": NodeProcess(
-            hodyn_bin,
-            node_args(
-                "/robot_a",
-                {"input.qos": "reliable"},
-                ["-r", "/robot_description:=/robot_a/robot_description"],
-            ),
-            tmp_path / "a.log",
-            node_env(),
-        ),
-        "/robot_b": NodeProcess(
-            hodyn_bin, node_args("/robot_b", {"input.qos": "reliable"}), tmp_path / "b.log", node_env()
-        ),
-    }
+    namespaces = ("/robot_a", "/robot_b")
+    nodes: dict[str, NodeProcess] = {}
     try:
+        # The peer and all its endpoints first (see DISCOVERY_TIMEOUT_S), then the nodes.
         context = rclpy_contexts()
         peer = rclpy.create_node("ns_peer", context=context)
         executor = SingleThreadedExecutor(context=context)
@@ -61,9 +63,9 @@ def test_two_namespaces_no_cross_talk(hodyn_bin, rclpy_contexts, tmp_path):
         description = peer.create_publisher(String, "/robot_a/robot_description", qos(1, latched=True))
         description.publish(String(data=FANUC_URDF.read_text()))
 
-        got = {ns: {"derivs": [], "energies": [], "states": []} for ns in nodes}
+        got = {ns: {"derivs": [], "energies": [], "states": []} for ns in namespaces}
         publishers = {}
-        for ns in nodes:
+        for ns in namespaces:
             peer.create_subscription(
                 JointHigherDerivatives, f"{ns}/joint_higher_derivatives", lambda m, n=ns: got[n]["derivs"].append(m), qos(1000)
             )
@@ -74,15 +76,38 @@ def test_two_namespaces_no_cross_talk(hodyn_bin, rclpy_contexts, tmp_path):
                 JointState, f"{ns}/estimated_joint_states", lambda m, n=ns: got[n]["states"].append(m), qos(1000)
             )
             publishers[ns] = peer.create_publisher(JointAccelerations, f"{ns}/joint_accelerations", qos(100))
+        executor.spin_once(timeout_sec=0.05)
+
+        nodes["/robot_a"] = NodeProcess(
+            hodyn_bin,
+            node_args(
+                "/robot_a",
+                {"input.qos": "reliable"},
+                ["-r", "/robot_description:=/robot_a/robot_description"],
+            ),
+            tmp_path / "a.log",
+            node_env(),
+        )
+        nodes["/robot_b"] = NodeProcess(
+            hodyn_bin, node_args("/robot_b", {"input.qos": "reliable"}), tmp_path / "b.log", node_env()
+        )
+        started = time.monotonic()
+
+        def discovery_status() -> dict:
+            return {
+                "robot_description subscribers": description.get_subscription_count(),
+                **{f"{ns}/joint_accelerations subscribers": p.get_subscription_count() for ns, p in publishers.items()},
+                **{f"{ns}/joint_higher_derivatives publishers": peer.count_publishers(f"{ns}/joint_higher_derivatives") for ns in nodes},
+            }
 
         def matched() -> bool:
-            return (
-                description.get_subscription_count() >= 1
-                and all(p.get_subscription_count() >= 1 for p in publishers.values())
-                and all(peer.count_publishers(f"{ns}/joint_higher_derivatives") >= 1 for ns in nodes)
-            )
+            return all(count >= 1 for count in discovery_status().values())
 
-        assert wait_for(matched, 15.0, [executor]), nodes["/robot_a"].log()[-2000:] + nodes["/robot_b"].log()[-2000:]
+        assert wait_for(matched, DISCOVERY_TIMEOUT_S, [executor]), (
+            discovery_status(),
+            nodes["/robot_a"].log()[-2000:] + nodes["/robot_b"].log()[-2000:],
+        )
+        print(f"discovery of both nodes: {time.monotonic() - started:.2f} s after they started")
         # The latched description reaches node A before its first sample.
         assert wait_for(lambda: "robot model from" in nodes["/robot_a"].log(), 5.0, [executor]), nodes["/robot_a"].log()
 
