@@ -17,7 +17,9 @@ use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 use std::time::{Duration, Instant};
 
+use futures::StreamExt;
 use hodyn::bag::BagReader;
+use hodyn::msgs::diagnostic_msgs::msg::DiagnosticArray;
 use hodyn::msgs::hodyn_msgs::msg::JointAccelerations;
 use ros_support::*;
 
@@ -30,6 +32,23 @@ const RSS_BAND_KB: i64 = 5 * 1024;
 const RSS_LIMIT_KB: u64 = 30 * 1024;
 /// Ticks per second of /proc/<pid>/stat (USER_HZ on Linux).
 const TICKS_PER_S: f64 = 100.0;
+
+fn wall_clock_ns() -> i64 {
+    std::time::SystemTime::now()
+        .duration_since(std::time::UNIX_EPOCH)
+        .map_or(0, |d| d.as_nanos() as i64)
+}
+
+/// The node's `received` counter in its wall-clock status on /diagnostics.
+fn node_received(array: &DiagnosticArray) -> Option<u64> {
+    array
+        .status
+        .iter()
+        .filter(|s| s.name.starts_with("hodyn: node "))
+        .flat_map(|s| &s.values)
+        .find(|kv| kv.key == "received")
+        .and_then(|kv| kv.value.parse().ok())
+}
 
 #[test]
 fn sustained_10khz_reliable_recording_loses_nothing_and_memory_is_flat() {
@@ -61,6 +80,7 @@ async fn run(seconds: f64) {
     let (_context, mut sensor) = peer(&dds, "load_sensor");
     // 1 s of history: nothing is replaced before the node acknowledged it.
     let input = publisher::<JointAccelerations>(&mut sensor, "/load/joint_accelerations", 10_000);
+    let diagnostics = subscription::<DiagnosticArray>(&mut sensor, "/diagnostics");
     let matched = tokio::time::timeout(
         Duration::from_secs(20),
         input.wait_for_subscription(&sensor),
@@ -100,11 +120,34 @@ async fn run(seconds: f64) {
     let failures =
         tokio::task::block_in_place(|| publish_paced(&input, 0, count, pacing, &names, &sent));
     let wall = base.elapsed().as_secs_f64();
+    let load_end_ns = wall_clock_ns();
     let (ticks1, rss_end) = proc_stats(&format!("/proc/{pid}"));
     let threads1 = thread_ticks(pid);
     let cores1 = cpu_jiffies();
-    // Let the reliable stream drain before SIGINT.
-    tokio::time::sleep(Duration::from_secs(1)).await;
+    // Before SIGINT, let the node work off what is queued: wait until its 1 Hz status says it
+    // received every sample, or no sample arrived in the last status period (a stall or a
+    // loss; the assertions below tell which), at most 30 s.
+    let drained = tokio::time::timeout(Duration::from_secs(30), async {
+        let mut stream = Box::pin(diagnostics.async_stream());
+        let mut last = None;
+        while let Some(m) = stream.next().await {
+            let Ok((array, _)) = m else { continue };
+            // Only statuses from after the load (the node stamps them with its wall clock).
+            if array.header.stamp.as_nanos() < load_end_ns {
+                continue;
+            }
+            let Some(received) = node_received(&array) else {
+                continue;
+            };
+            if received >= count as u64 || last == Some(received) {
+                return received;
+            }
+            last = Some(received);
+        }
+        0
+    })
+    .await;
+    println!("node status after the load: {drained:?} samples received");
     stop_sampler.store(true, Ordering::Relaxed);
     let rss = sampler.join().expect("sampler");
     let report = stop_node(node);
