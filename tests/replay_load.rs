@@ -8,6 +8,9 @@
 //! ```sh
 //! HODYN_REPLAY_LOAD_SAMPLES=10000000 cargo test --release --test replay_load -- --nocapture
 //! ```
+//!
+//! HODYN_REPLAY_LOAD_BIN replaces the `hodyn` binary under test (e.g. a private copy, when a
+//! target directory shared between checkouts may be rebuilt meanwhile).
 
 use std::path::PathBuf;
 use std::process::{Command, Stdio};
@@ -92,7 +95,9 @@ fn replay_memory_stays_flat_over_a_long_recording() {
     );
 
     let started = Instant::now();
-    let mut child = Command::new(env!("CARGO_BIN_EXE_hodyn"))
+    let bin = std::env::var_os("HODYN_REPLAY_LOAD_BIN")
+        .map_or_else(|| PathBuf::from(env!("CARGO_BIN_EXE_hodyn")), PathBuf::from);
+    let mut child = Command::new(bin)
         .arg("replay")
         .arg(&input)
         .arg("--out")
