@@ -75,6 +75,20 @@ pub fn peer(dds: &DdsEnvironment, name: &str) -> (Context, Node) {
     (context, node)
 }
 
+/// A reliable topic of type `T`, keep last `depth`, and its QoS.
+fn reliable_topic<T: hodyn::msgs::RosMessage>(
+    node: &mut Node,
+    topic: &str,
+    depth: usize,
+) -> (rustdds::Topic, ros2_client::QosProfile) {
+    let qos = dds::reliable_qos().history(History::KeepLast { depth });
+    let name = Name::parse(topic).expect("name");
+    let t = node
+        .create_topic(&name, dds::message_type_name::<T>(), &qos)
+        .expect("topic");
+    (t, qos)
+}
+
 /// A reliable publisher with a history of `depth` (deep enough that nothing is replaced before
 /// the reader acknowledged it).
 pub fn publisher<T: ros2_client::Message + hodyn::msgs::RosMessage>(
@@ -82,14 +96,7 @@ pub fn publisher<T: ros2_client::Message + hodyn::msgs::RosMessage>(
     topic: &str,
     depth: usize,
 ) -> Publisher<T> {
-    let qos = dds::reliable_qos().history(History::KeepLast { depth });
-    let t = node
-        .create_topic(
-            &Name::parse(topic).expect("name"),
-            dds::message_type_name::<T>(),
-            &qos,
-        )
-        .expect("topic");
+    let (t, qos) = reliable_topic::<T>(node, topic, depth);
     node.create_publisher(&t, Some(qos)).expect("publisher")
 }
 
@@ -98,14 +105,7 @@ pub fn subscription<T: ros2_client::Message + hodyn::msgs::RosMessage>(
     node: &mut Node,
     topic: &str,
 ) -> Subscription<T> {
-    let qos = dds::reliable_qos().history(History::KeepLast { depth: 1000 });
-    let t = node
-        .create_topic(
-            &Name::parse(topic).expect("name"),
-            dds::message_type_name::<T>(),
-            &qos,
-        )
-        .expect("topic");
+    let (t, qos) = reliable_topic::<T>(node, topic, 1000);
     node.create_subscription(&t, Some(qos))
         .expect("subscription")
 }
