@@ -254,7 +254,9 @@ def test_a_ten_million_stamp_request_leaves_the_node_serving(hodyn_bin, rclpy_co
         # Memory: one 80 MB request must be held while it is reassembled and decoded, but later
         # ones should reuse that memory. Known failure (measured): each request stays resident
         # (~78 MB more RSS per request, 12 requests → 1.1 GB), in the DDS receive path before the
-        # request reaches the pipeline; recorded as xfail until fixed, so it cannot pass unseen.
+        # request reaches the pipeline (likely RustDDS's topic cache, which keeps max(64, depth)
+        # samples without ResourceLimits; ros2-client's QosProfile cannot set them); recorded as
+        # xfail until fixed, so it cannot pass unseen.
         growth_kb = rounds[-1][2] - rounds[0][2]
         per_request_kb = growth_kb / max(1, len(rounds) - 1)
         if per_request_kb >= 40_000:
