@@ -22,6 +22,7 @@ Figures (data lost at SIGKILL, …) are printed; run with `-s` to see them
 
 from __future__ import annotations
 
+import gc
 import math
 import os
 import re
@@ -76,17 +77,51 @@ def fields(msg):
     return msg
 
 
+# Every participant a test opened, closed at its end: a participant left behind keeps its DDS
+# participant id (ports) and its announcements, and later tests' nodes in this process then
+# discover their peers late or not at all.
+_OPEN_PARTICIPANTS: list = []
+
+
+@pytest.fixture(autouse=True)
+def _close_participants():
+    yield
+    while _OPEN_PARTICIPANTS:
+        _OPEN_PARTICIPANTS.pop().close()
+    gc.collect()
+
+
+def new_context():
+    """A fresh rclpy context (its own DDS participant), as conftest's rclpy_contexts makes them,
+    but closed completely by this module (see close_participant)."""
+    import rclpy
+    from rclpy.context import Context
+
+    assert os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] == "LOCALHOST"
+    context = Context()
+    rclpy.init(context=context)
+    return context
+
+
+def close_participant(executor, node, context):
+    """Node, then context, then the context's handle (rmw: the DDS participant itself)."""
+    executor.shutdown()
+    node.destroy_node()
+    context.try_shutdown()
+    context.destroy()
+
+
 class Peer:
     """An rclpy participant with subscribers on the node's outputs and /diagnostics."""
 
-    def __init__(self, rclpy_contexts, ns: str, name: str):
+    def __init__(self, ns: str, name: str):
         import rclpy
         from diagnostic_msgs.msg import DiagnosticArray
         from hodyn_msgs.msg import AccelerationEnergies, HigherOrderTorques, JointHigherDerivatives
         from rclpy.executors import SingleThreadedExecutor
 
         self.ns = ns
-        self.context = rclpy_contexts()
+        self.context = new_context()
         self.node = rclpy.create_node(name, context=self.context)
         self.executor = SingleThreadedExecutor(context=self.context)
         self.executor.add_node(self.node)
@@ -99,6 +134,13 @@ class Peer:
         ]:
             self.node.create_subscription(msg_type, f"{ns}/{topic}", lambda m, k=key: self.got[k].append(m), qos(5000))
         self.node.create_subscription(DiagnosticArray, "/diagnostics", self.diagnostics.append, qos(100))
+        self.closed = False
+        _OPEN_PARTICIPANTS.append(self)
+
+    def close(self):
+        if not self.closed:
+            self.closed = True
+            close_participant(self.executor, self.node, self.context)
 
     def wait_matched(self, node, timeout_s: float = 15.0):
         """Until the node's writers have matched this peer's readers: the output subscriptions
@@ -133,16 +175,18 @@ class Peer:
 class Publisher:
     """A publisher of joint accelerations in its own participant (a sensor driver process)."""
 
-    def __init__(self, rclpy_contexts, topic: str, name: str):
+    def __init__(self, topic: str, name: str):
         import rclpy
         from hodyn_msgs.msg import JointAccelerations
         from rclpy.executors import SingleThreadedExecutor
 
-        self.context = rclpy_contexts()
+        self.context = new_context()
         self.node = rclpy.create_node(name, context=self.context)
         self.executor = SingleThreadedExecutor(context=self.context)
         self.executor.add_node(self.node)
         self.publisher = self.node.create_publisher(JointAccelerations, topic, qos(1000))
+        self.closed = False
+        _OPEN_PARTICIPANTS.append(self)
 
     def matched(self) -> bool:
         return self.publisher.get_subscription_count() >= 1
@@ -152,9 +196,9 @@ class Publisher:
 
     def close(self):
         """The participant leaves (as when the driver process exits)."""
-        self.executor.shutdown()
-        self.node.destroy_node()
-        self.context.try_shutdown()
+        if not self.closed:
+            self.closed = True
+            close_participant(self.executor, self.node, self.context)
 
 
 class WrappedNode(NodeProcess):
@@ -169,10 +213,10 @@ class WrappedNode(NodeProcess):
         )
 
 
-def connect(rclpy_contexts, node, ns: str, name: str) -> tuple[Peer, Publisher]:
+def connect(node, ns: str, name: str) -> tuple[Peer, Publisher]:
     """A peer and a publisher, matched with the node both ways (bounded waits)."""
-    peer = Peer(rclpy_contexts, ns, f"{name}_peer")
-    pub = Publisher(rclpy_contexts, f"{ns}/joint_accelerations", f"{name}_driver")
+    peer = Peer(ns, f"{name}_peer")
+    pub = Publisher(f"{ns}/joint_accelerations", f"{name}_driver")
     assert wait_for(
         lambda: pub.matched() and peer.node.count_publishers(f"{ns}/higher_order_torques") >= 1,
         15.0,
@@ -238,13 +282,13 @@ def rosbags_count(path: Path) -> int:
 
 @pytest.mark.parametrize("kill_phase_ms", [0, 37, 71])
 def test_sigkill_loses_at_most_200_ms_and_recover_makes_the_file_whole(
-    hodyn_bin, rclpy_contexts, tmp_path, kill_phase_ms
+    hodyn_bin, tmp_path, kill_phase_ms
 ):
     ns = f"/fkill{kill_phase_ms}"
     record = tmp_path / "killed.mcap"
     node = start_node(hodyn_bin, tmp_path, ns, {"robot_description_file": str(FANUC_URDF), "record.path": str(record)})
     try:
-        pub = Publisher(rclpy_contexts, f"{ns}/joint_accelerations", "kill_driver")
+        pub = Publisher(f"{ns}/joint_accelerations", "kill_driver")
         assert wait_for(pub.matched, 15.0, [pub.executor]), node.log()[-2000:]
         time.sleep(0.3)
         # 500 Hz, stamps = wall clock at publish: the loss is measured in the data's own time.
@@ -300,12 +344,12 @@ def test_sigkill_loses_at_most_200_ms_and_recover_makes_the_file_whole(
 
 
 @pytest.mark.parametrize("signum", [signal.SIGTERM, signal.SIGINT], ids=["by_sigterm", "by_sigint"])
-def test_sigterm_and_sigint_finish_the_file_with_nothing_lost(hodyn_bin, rclpy_contexts, tmp_path, signum):
+def test_sigterm_and_sigint_finish_the_file_with_nothing_lost(hodyn_bin, tmp_path, signum):
     ns = f"/fterm_{signal.Signals(signum).name.lower()}"
     record = tmp_path / "clean.mcap"
     node = start_node(hodyn_bin, tmp_path, ns, {"robot_description_file": str(FANUC_URDF), "record.path": str(record)})
     try:
-        peer, pub = connect(rclpy_contexts, node, ns, "term")
+        peer, pub = connect(node, ns, "term")
         samples = fanuc_samples()
         for stamp, acceleration in samples:
             pub.publish(sample(stamp, acceleration))
@@ -384,7 +428,7 @@ def publish_and_check_outputs_continue(peer: Peer, pub: Publisher, start_ns: int
 
 
 @pytest.mark.parametrize("case", ["read-only", "full"])
-def test_unwritable_or_full_recording_path_stops_recording_not_outputs(hodyn_bin, rclpy_contexts, tmp_path, case):
+def test_unwritable_or_full_recording_path_stops_recording_not_outputs(hodyn_bin, tmp_path, case):
     ns = f"/fdisk_{case.replace('-', '_')}"
     mount_point = tmp_path / "disk"
     options = "ro,size=64k" if case == "read-only" else "size=256k"
@@ -397,7 +441,7 @@ def test_unwritable_or_full_recording_path_stops_recording_not_outputs(hodyn_bin
         prefix=wrap,
     )
     try:
-        peer, pub = connect(rclpy_contexts, node, ns, "disk")
+        peer, pub = connect(node, ns, "disk")
         period_ns = 2_000_000  # 500 Hz
         t0 = time.time_ns()
         # Until the node reports the recording error (full: when the 256 KiB are used up).
@@ -436,7 +480,7 @@ def test_unwritable_or_full_recording_path_stops_recording_not_outputs(hodyn_bin
 # --- The input publisher going away and coming back ---------------------------------------------
 
 
-def test_publisher_gone_and_back_restarts_the_fit_via_the_gap_rule(hodyn_bin, rclpy_contexts, tmp_path):
+def test_publisher_gone_and_back_restarts_the_fit_via_the_gap_rule(hodyn_bin, tmp_path):
     ns = "/fgap"
     record = tmp_path / "gap.mcap"
     node = start_node(hodyn_bin, tmp_path, ns, {"robot_description_file": str(FANUC_URDF), "record.path": str(record)})
@@ -448,8 +492,8 @@ def test_publisher_gone_and_back_restarts_the_fit_via_the_gap_rule(hodyn_bin, rc
 
     first = [(t0 + i * period_ns, accel(i)) for i in range(80)]
     try:
-        peer = Peer(rclpy_contexts, ns, "gap_peer")
-        pub = Publisher(rclpy_contexts, f"{ns}/joint_accelerations", "gap_driver")
+        peer = Peer(ns, "gap_peer")
+        pub = Publisher(f"{ns}/joint_accelerations", "gap_driver")
         assert wait_for(pub.matched, 15.0, [pub.executor]), node.log()[-2000:]
         peer.wait_matched(node)
         for stamp, a in first:
@@ -463,7 +507,7 @@ def test_publisher_gone_and_back_restarts_the_fit_via_the_gap_rule(hodyn_bin, rc
         gap_ns = 1_500_000_000
         back_start = first[-1][0] + gap_ns
         second = [(back_start + i * period_ns, accel(200 + i)) for i in range(80)]
-        pub2 = Publisher(rclpy_contexts, f"{ns}/joint_accelerations", "gap_driver")
+        pub2 = Publisher(f"{ns}/joint_accelerations", "gap_driver")
         assert wait_for(pub2.matched, 15.0, [pub2.executor]), node.log()[-2000:]
         time.sleep(0.3)
         for stamp, a in second:
@@ -540,7 +584,7 @@ def heavier(urdf: str, factor: float) -> str:
     return re.sub(r'<mass value="([0-9.eE+-]+)"', lambda m: f'<mass value="{float(m.group(1)) * factor!r}"', urdf)
 
 
-def test_robot_description_change_applies_at_the_next_sample_or_is_rejected(hodyn_bin, rclpy_contexts, tmp_path):
+def test_robot_description_change_applies_at_the_next_sample_or_is_rejected(hodyn_bin, tmp_path):
     from std_msgs.msg import String
 
     ns = "/fdesc"
@@ -556,10 +600,10 @@ def test_robot_description_change_applies_at_the_next_sample_or_is_rejected(hody
     samples = fanuc_samples()
     split_change, split_reject = 20, 35
     try:
-        peer = Peer(rclpy_contexts, ns, "desc_peer")
+        peer = Peer(ns, "desc_peer")
         description = peer.node.create_publisher(String, "/robot_description", qos(1, latched=True))
         description.publish(String(data=FANUC_URDF.read_text()))
-        pub = Publisher(rclpy_contexts, f"{ns}/joint_accelerations", "desc_driver")
+        pub = Publisher(f"{ns}/joint_accelerations", "desc_driver")
         assert wait_for(lambda: pub.matched() and description.get_subscription_count() >= 1, 15.0, [pub.executor, peer.executor])
         assert wait_for(lambda: "robot model from /robot_description" in node.log(), 10.0, [peer.executor]), node.log()
         peer.wait_matched(node)
