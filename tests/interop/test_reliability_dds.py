@@ -407,9 +407,22 @@ def test_burst_of_100k_samples_best_effort(hodyn_bin, rclpy_contexts, tmp_path):
 def test_an_empty_payload_does_not_stop_the_input(hodyn_bin, rclpy_contexts, tmp_path):
     """A zero-length serialized message (rclpy publishes b"" as is) between valid samples, with
     reliable and with best-effort input QoS: the samples after it must still be processed.
-    Measured: under reliable QoS the node's input stalls for good after it (no later sample is
-    processed; the DDS reader waits for a sequence number it never delivers) — recorded as
-    xfail; under best effort the samples after it arrive."""
+
+    Cause (RustDDS 0.15.1, not hodyn): Fast DDS sends b"" as a DATA submessage with neither the
+    D nor the K flag and no key-hash inline QoS. rtps/reader.rs:805-822 (`data_to_dds_data`)
+    turns that into Err("DATA with no contents") and `handle_data_msg` (reader.rs:573-582) only
+    logs it, so `writer_proxy.received_changes_add` (reader.rs:745) never runs for its sequence
+    number: the writer proxy's `all_ackable_before` and the topic cache's reliable marker
+    (`mark_reliably_received_before`, reader.rs:1223, dds_cache.rs:217) stay at it, and
+    `get_changes_in_range_reliable` (dds_cache.rs:422-444) hands a Reliable DataReader nothing
+    after it. Repairs re-send the same empty DATA, which is discarded again. hodyn's loop never
+    sees a sample or an error (nothing reaches ros2-client's stream), so hodyn cannot count or
+    skip it. The hold ends only when the writer drops the sample from its history (a HEARTBEAT
+    first_sn past it, reader.rs:929) or 16 MiB are withheld (MAX_WITHHELD_BYTES_PER_TOPIC).
+
+    Measured: a reliable KEEP_LAST 1000 publisher → the input stalls after it (xfail below); a
+    reliable KEEP_LAST 5 publisher → the samples after it arrive once it leaves the writer's
+    history (5 samples later, all delivered then); best effort → the samples after it arrive."""
     import rclpy
     from rclpy.executors import SingleThreadedExecutor
     from rclpy.qos import qos_profile_sensor_data
@@ -417,22 +430,27 @@ def test_an_empty_payload_does_not_stop_the_input(hodyn_bin, rclpy_contexts, tmp
     from hodyn_msgs.msg import JointAccelerations, JointHigherDerivatives
 
     results = {}
-    for qos_name in ("reliable", "sensor_data"):
-        ns = f"/empty_{qos_name}"
+    # (case, the node's input.qos, the publisher's QoS)
+    cases = [
+        ("reliable", "reliable", reliable(1000)),
+        ("reliable_keep5", "reliable", reliable(5)),
+        ("sensor_data", "sensor_data", qos_profile_sensor_data),
+    ]
+    for case, qos_name, qos in cases:
+        ns = f"/empty_{case}"
         node = NodeProcess(
             hodyn_bin,
             node_args(ns, {"robot_description_file": str(TWO_TR_URDF), "input.qos": qos_name}),
-            tmp_path / f"{qos_name}.log",
+            tmp_path / f"{case}.log",
             node_env(),
         )
         try:
             context = rclpy_contexts()
-            peer = rclpy.create_node(f"empty_peer_{qos_name}", context=context)
+            peer = rclpy.create_node(f"empty_peer_{case}", context=context)
             executor = SingleThreadedExecutor(context=context)
             executor.add_node(peer)
             derivs = []
             peer.create_subscription(JointHigherDerivatives, f"{ns}/joint_higher_derivatives", derivs.append, reliable(1000))
-            qos = reliable(1000) if qos_name == "reliable" else qos_profile_sensor_data
             publisher = peer.create_publisher(JointAccelerations, f"{ns}/joint_accelerations", qos)
             assert wait_for(
                 lambda: publisher.get_subscription_count() >= 1
@@ -449,7 +467,7 @@ def test_an_empty_payload_does_not_stop_the_input(hodyn_bin, rclpy_contexts, tmp
                 time.sleep(0.002)  # paced: best effort keeps last 5 on the node's side
                 executor.spin_once(timeout_sec=0.001)
             wait_for(lambda: len(derivs) >= len(clean) - 1, 10.0, [executor])
-            results[qos_name] = len(derivs)
+            results[case] = len(derivs)
             assert node.proc.poll() is None, node.log()[-3000:]
         finally:
             code = node.stop()
@@ -457,8 +475,14 @@ def test_an_empty_payload_does_not_stop_the_input(hodyn_bin, rclpy_contexts, tmp
     expected = GAP_AT - 1
     print(f"empty payload after sample 10 of {GAP_AT}: outputs {results} (expected {expected} each)")
     assert results["sensor_data"] == expected, results
+    # The writer evicts the empty sample 5 samples later; the withheld ones are then handed over.
+    assert results["reliable_keep5"] == expected, results
     if results["reliable"] < expected:
         pytest.xfail(
-            f"reliable input stalls after an empty payload: {results['reliable']} of {expected} outputs "
-            "(RustDDS's reliable reader; not fixed here)"
+            f"reliable input stalls after an empty payload: {results['reliable']} of {expected} outputs. "
+            "RustDDS 0.15.1 rtps/reader.rs:805-822 discards a DATA without payload or key hash "
+            "(Err 'DATA with no contents') and handle_data_msg (reader.rs:573-582) never marks its "
+            "sequence number received, so the Reliable DataReader withholds every later sample "
+            "(dds_cache.rs:422-444) until the writer drops it from its history; nothing reaches "
+            "hodyn, which cannot work around it"
         )
