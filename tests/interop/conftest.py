@@ -1,6 +1,7 @@
 """Shared fixtures of the interop suite (run it with tests/interop/run.sh, which sets up the venv,
 builds the binary and exports HODYN_BIN)."""
 
+import gc
 import json
 import os
 import subprocess
@@ -87,8 +88,22 @@ def rclpy_contexts():
         return context
 
     yield make
+    # Shutting a context down does not end its DDS participant: rclpy destroys a node's rmw
+    # handles (and the participant with the last of them) only in destroy_node() or when the
+    # Node is collected, and the tests' nodes sit in reference cycles (subscription callbacks
+    # that capture their owner). Such a participant outlives its test and keeps serving its
+    # latched samples on this domain: test_faults' /robot_description (two_tr.urdf) reached the
+    # spline-only /robot_b node of test_node_namespaces, which then rejected every j3 sample.
+    # So destroy every node of these contexts (gc finds them wherever the test left them).
+    from rclpy.node import Node
+
+    gc.collect()
+    for obj in gc.get_objects():
+        if isinstance(obj, Node) and any(obj.context is context for context in made):
+            obj.destroy_node()
     for context in made:
         context.try_shutdown()
+        context.destroy()
 
 
 def spin_until(executors, done, timeout_s: float, step_s: float = 0.02, every=None) -> bool:

@@ -125,9 +125,14 @@ def test_two_namespaces_no_cross_talk(hodyn_bin, rclpy_contexts, tmp_path):
             executor.spin_once(timeout_sec=0.02)
 
         expected = len(samples) - 1  # lag_samples = 1
-        assert wait_for(lambda: all(len(g["derivs"]) >= expected for g in got.values()), 10.0, [executor]), {
-            ns: len(g["derivs"]) for ns, g in got.items()
-        }
+        # Every output checked below, not only the derivatives: the three topics are three
+        # writers, and the last energies can still be in flight when the last derivative is in.
+        wanted = {"/robot_a": ("derivs", "energies", "states"), "/robot_b": ("derivs", "states")}
+
+        def arrived() -> bool:
+            return all(len(got[ns][key]) >= expected for ns, keys in wanted.items() for key in keys)
+
+        assert wait_for(arrived, 10.0, [executor]), {ns: {k: len(v) for k, v in g.items()} for ns, g in got.items()}
         time.sleep(0.2)
         executor.spin_once(timeout_sec=0.05)
         by_stamp = {ns: {(m.header.stamp.sec, m.header.stamp.nanosec): m for m in g["derivs"]} for ns, g in got.items()}

@@ -291,11 +291,20 @@ def test_bad_input_catalogue_over_dds(hodyn_bin, rclpy_contexts, tmp_path):
 
         def counted() -> bool:
             pipeline, node = diagnostics.of("/dirty/hodyn")
-            return pipeline.get("accepted") == str(SAMPLES) and all(
-                pipeline.get(f"rejected.{r}") == str(n) for r, n in want_counts.items()
+            # /clean's report too (checked below): it is its own 1 Hz timer and its own
+            # /diagnostics writer, so /dirty's final report says nothing about it.
+            clean_pipeline, _ = diagnostics.of("/clean/hodyn")
+            return (
+                pipeline.get("accepted") == str(SAMPLES)
+                and all(pipeline.get(f"rejected.{r}") == str(n) for r, n in want_counts.items())
+                and clean_pipeline.get("accepted") == str(SAMPLES)
             )
 
-        assert wait_for(counted, 10.0, [executor]), (want_counts, diagnostics.of("/dirty/hodyn"))
+        assert wait_for(counted, 10.0, [executor]), (
+            want_counts,
+            diagnostics.of("/dirty/hodyn"),
+            diagnostics.of("/clean/hodyn"),
+        )
         pipeline, node = diagnostics.of("/dirty/hodyn")
         assert pipeline["rejected"] == str(len(reasons))
         assert pipeline["gap_restarts"] == "1", "the real gap is said in /diagnostics"
