@@ -141,8 +141,13 @@ def test_readme_shell_blocks(tmp_path, capsys):
         TMPDIR="/tmp",
     )
     # A block sees the mounts, then runs from the repository root.
+    # A checkout under /tmp (e.g. a CI clone in /tmp) would vanish under the scratch /tmp: it is
+    # bound into the scratch directory first, and the scratch directory goes over /tmp
+    # recursively, so the overlaid checkout stays at its path.
     wrapper = (
-        'mount -t overlay overlay -o "lowerdir=$1,upperdir=$2,workdir=$3" "$1" && mount --bind "$4" /tmp && '
+        'mount -t overlay overlay -o "lowerdir=$1,upperdir=$2,workdir=$3" "$1" && '
+        'case "$1" in /tmp/*) mkdir -p "$4/${1#/tmp/}" && mount --bind "$1" "$4/${1#/tmp/}" ;; esac && '
+        'mount --rbind "$4" /tmp && '
         'cd "$1" && exec bash -euo pipefail -c "$5"'
     )
     if without_cargo:
