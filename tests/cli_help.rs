@@ -290,9 +290,12 @@ fn rust_log_is_honoured_by_every_subcommand_without_colour_codes() {
 
 /// Runs hodyn from the repository root; returns (exit code, stderr).
 fn fails(args: &[&str]) -> (Option<i32>, String) {
+    // Loopback and a private domain in case a failing run gets as far as DDS (DESIGN.md §6).
     let out = Command::new(hodyn_bin())
         .args(args)
         .current_dir(repo())
+        .env("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
+        .env("ROS_DOMAIN_ID", domain_id())
         .output()
         .expect("run hodyn");
     (out.status.code(), text(&out.stderr))
