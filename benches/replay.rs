@@ -11,9 +11,10 @@ use std::hint::black_box;
 use std::io::Cursor;
 
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
-use hodyn::bag::{BagReader, BagWriter, QosProfile};
+use hodyn::bag::{BagReader, BagWriter, ChannelInfo, QosProfile, ThreadedBagWriter};
 use hodyn::config::HodynConfig;
 use hodyn::dynamics::{Model, ModelConfig};
+use hodyn::msgs::RosMessage;
 use hodyn::msgs::builtin_interfaces::msg::Time;
 use hodyn::msgs::hodyn_msgs::msg::JointAccelerations;
 use hodyn::msgs::std_msgs::msg::Header;
@@ -57,24 +58,83 @@ fn input_bag(joints: &[String]) -> Vec<u8> {
     writer.finish().expect("finish").into_inner()
 }
 
-fn write_output(writer: &mut BagWriter<Cursor<Vec<u8>>>, output: &Output, t: u64) {
+/// The writer calls the replay loop makes, on either writer (the synchronous [`BagWriter`] is
+/// kept here for the side-by-side comparison with `hodyn replay`'s [`ThreadedBagWriter`]).
+trait Sink: Sized {
+    fn create() -> Self;
+    fn add_topic_raw(&mut self, channel: &ChannelInfo);
+    fn write<T: RosMessage>(&mut self, topic: &str, msg: &T, t: u64);
+    fn write_cdr(&mut self, topic: &str, cdr: &[u8], t: u64);
+    fn finish(self) -> Vec<u8>;
+}
+
+impl Sink for BagWriter<Cursor<Vec<u8>>> {
+    fn create() -> Self {
+        BagWriter::new(Cursor::new(Vec::new())).expect("writer")
+    }
+    fn add_topic_raw(&mut self, channel: &ChannelInfo) {
+        let schema = channel.schema.as_ref().expect("schema");
+        let text = std::str::from_utf8(&schema.data).expect("utf8");
+        BagWriter::add_topic_raw(self, &channel.topic, &schema.name, text, &channel.metadata)
+            .expect("input topic");
+    }
+    fn write<T: RosMessage>(&mut self, topic: &str, msg: &T, t: u64) {
+        BagWriter::write(self, topic, msg, t).expect("write output");
+    }
+    fn write_cdr(&mut self, topic: &str, cdr: &[u8], t: u64) {
+        BagWriter::write_cdr(self, topic, cdr, t).expect("input");
+    }
+    fn finish(self) -> Vec<u8> {
+        BagWriter::finish(self).expect("finish").into_inner()
+    }
+}
+
+impl Sink for ThreadedBagWriter<Cursor<Vec<u8>>> {
+    fn create() -> Self {
+        ThreadedBagWriter::new(Cursor::new(Vec::new())).expect("writer")
+    }
+    fn add_topic_raw(&mut self, channel: &ChannelInfo) {
+        let schema = channel.schema.as_ref().expect("schema");
+        let text = std::str::from_utf8(&schema.data).expect("utf8");
+        ThreadedBagWriter::add_topic_raw(
+            self,
+            &channel.topic,
+            &schema.name,
+            text,
+            &channel.metadata,
+        )
+        .expect("input topic");
+    }
+    fn write<T: RosMessage>(&mut self, topic: &str, msg: &T, t: u64) {
+        ThreadedBagWriter::write(self, topic, msg, t).expect("write output");
+    }
+    fn write_cdr(&mut self, topic: &str, cdr: &[u8], t: u64) {
+        ThreadedBagWriter::write_cdr(self, topic, cdr, t).expect("input");
+    }
+    fn finish(self) -> Vec<u8> {
+        ThreadedBagWriter::finish(self)
+            .expect("finish")
+            .into_inner()
+    }
+}
+
+fn write_output<S: Sink>(writer: &mut S, output: &Output, t: u64) {
     let topic = output.topic();
-    let result = match output {
+    match output {
         Output::Derivatives(m) => writer.write(topic, m, t),
         Output::Energies(m) => writer.write(topic, m, t),
         Output::Torques(m) => writer.write(topic, m, t),
         Output::JointState(m) => writer.write(topic, m, t),
         Output::Segments(m) => writer.write(topic, m, t),
         Output::Diagnostics(m) => writer.write(topic, m, t),
-    };
-    result.expect("write output");
+    }
 }
 
-/// The replay loop of src/cli/replay.rs over bytes in memory; returns the output size.
-fn replay(input: &[u8], model: Option<Model>) -> usize {
+/// The replay loop of src/cli/replay.rs over bytes in memory; returns the output file.
+fn replay<S: Sink>(input: &[u8], model: Option<Model>) -> Vec<u8> {
     let mut pipeline = Pipeline::new(&HodynConfig::default(), model).expect("pipeline");
     let reader = BagReader::from_bytes(input.to_vec(), "bench input").expect("reader");
-    let mut writer = BagWriter::new(Cursor::new(Vec::new())).expect("writer");
+    let mut writer = S::create();
     let mut outputs = Vec::new();
     let mut last = 0;
     let mut input_channels = Vec::new();
@@ -82,20 +142,10 @@ fn replay(input: &[u8], model: Option<Model>) -> usize {
         let message = message.expect("message");
         let channel = &message.channel;
         if !input_channels.contains(&channel.id) {
-            let schema = channel.schema.as_ref().expect("schema");
-            writer
-                .add_topic_raw(
-                    &channel.topic,
-                    &schema.name,
-                    std::str::from_utf8(&schema.data).expect("utf8"),
-                    &channel.metadata,
-                )
-                .expect("input topic");
+            writer.add_topic_raw(channel);
             input_channels.push(channel.id);
         }
-        writer
-            .write_cdr(&channel.topic, &message.data, message.log_time_ns)
-            .expect("input");
+        writer.write_cdr(&channel.topic, &message.data, message.log_time_ns);
         pipeline.recycle(&mut outputs);
         let sample: JointAccelerations = message.decode().expect("decode");
         let _ = pipeline.process(&sample, &mut outputs);
@@ -109,7 +159,7 @@ fn replay(input: &[u8], model: Option<Model>) -> usize {
     for output in &outputs {
         write_output(&mut writer, output, last);
     }
-    writer.finish().expect("finish").into_inner().len()
+    writer.finish()
 }
 
 /// The pipeline alone on decoded samples (no MCAP read or write), for comparison.
@@ -136,7 +186,15 @@ fn bench(c: &mut Criterion) {
     if let Ok(path) = std::env::var("HODYN_REPLAY_BENCH_INPUT") {
         std::fs::write(&path, &input).expect("writing HODYN_REPLAY_BENCH_INPUT");
     }
-    let bytes = replay(&input, None);
+    type Sync = BagWriter<Cursor<Vec<u8>>>;
+    type Threaded = ThreadedBagWriter<Cursor<Vec<u8>>>;
+    let bytes = replay::<Threaded>(&input, None);
+    // The two writers must give the same file (also tested in tests/bag_threaded.rs).
+    assert!(
+        bytes == replay::<Sync>(&input, None),
+        "threaded and synchronous writers differ"
+    );
+    let bytes = bytes.len();
     eprintln!(
         "output {} bytes, {:.0} per sample",
         bytes,
@@ -145,11 +203,19 @@ fn bench(c: &mut Criterion) {
     let mut group = c.benchmark_group("replay_7_joints");
     group.throughput(Throughput::Elements(SAMPLES as u64));
     group.sample_size(10);
+    // `spline_only` / `full_dynamics`: what `hodyn replay` does (threaded writer); the `_sync`
+    // variants: the synchronous writer of sessions 1–2, for the before/after ratio in one run.
     group.bench_function("spline_only", |b| {
-        b.iter(|| black_box(replay(black_box(&input), None)))
+        b.iter(|| black_box(replay::<Threaded>(black_box(&input), None)))
+    });
+    group.bench_function("spline_only_sync", |b| {
+        b.iter(|| black_box(replay::<Sync>(black_box(&input), None)))
     });
     group.bench_function("full_dynamics", |b| {
-        b.iter(|| black_box(replay(black_box(&input), Some(model.clone()))))
+        b.iter(|| black_box(replay::<Threaded>(black_box(&input), Some(model.clone()))))
+    });
+    group.bench_function("full_dynamics_sync", |b| {
+        b.iter(|| black_box(replay::<Sync>(black_box(&input), Some(model.clone()))))
     });
     let samples: Vec<JointAccelerations> = BagReader::from_bytes(input.clone(), "input")
         .expect("reader")

@@ -6,11 +6,14 @@
 //! - [`BagReader`]: messages in log-time order, from the summary's index when the file is
 //!   complete, otherwise by a linear scan that keeps every complete chunk and reports where
 //!   and how the file was cut ([`Truncation`]).
+//! - [`ThreadedBagWriter`]: the same writer on a thread of its own, fed batches of encoded
+//!   messages (replay: the MCAP write overlaps the pipeline; the same bytes come out).
 //! - [`recover()`]: rewrite what a truncated recording still holds into a complete file.
 
 pub mod reader;
 pub mod recover;
 pub mod schema;
+pub mod threaded;
 pub mod writer;
 
 use std::path::PathBuf;
@@ -18,6 +21,7 @@ use std::path::PathBuf;
 pub use reader::{BagMessage, BagReader, ChannelInfo, ReadMode, SchemaInfo, Truncation};
 pub use recover::{RecoverReport, recover, recover_bytes};
 pub use schema::{Durability, QosProfile, Reliability};
+pub use threaded::ThreadedBagWriter;
 pub use writer::BagWriter;
 
 use crate::msgs::CdrError;
@@ -77,6 +81,8 @@ pub enum BagError {
     },
     #[error("topic {0} was not added to the writer")]
     UnknownTopic(String),
+    #[error("{0}: not written: the writer thread stopped at an earlier error (reported before)")]
+    WriterStopped(String),
     #[error("refusing to overwrite the input {0}: give a different output path")]
     OutputIsInput(PathBuf),
 }

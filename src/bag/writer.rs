@@ -142,8 +142,8 @@ impl<W: Write + Seek> BagWriter<W> {
     }
 
     /// Adds schema and channel unless the topic exists; `schema` is (encoding, data), named
-    /// `type_name`.
-    fn register(
+    /// `type_name`. (Also called by the writer thread of [`super::threaded`].)
+    pub(super) fn register(
         &mut self,
         topic: &str,
         type_name: &str,

@@ -25,7 +25,7 @@ use std::process::ExitCode;
 use std::time::Instant;
 
 use anyhow::{Context as _, bail};
-use hodyn::bag::{BagMessage, BagReader, BagWriter};
+use hodyn::bag::{BagMessage, BagReader, ThreadedBagWriter};
 use hodyn::config::{HodynConfig, params_file};
 use hodyn::dynamics::{Model, ModelConfig};
 use hodyn::msgs::RosMessage;
@@ -133,8 +133,8 @@ pub fn load_model(config: &HodynConfig) -> anyhow::Result<Option<Model>> {
     Ok(Some(model))
 }
 
-fn write_output<W: std::io::Write + std::io::Seek>(
-    writer: &mut BagWriter<W>,
+fn write_output<W: std::io::Write + std::io::Seek + Send + 'static>(
+    writer: &mut ThreadedBagWriter<W>,
     output: &Output,
     log_time_ns: u64,
 ) -> anyhow::Result<()> {
@@ -196,7 +196,8 @@ pub fn run(args: &ReplayArgs) -> anyhow::Result<ExitCode> {
             args.input.display()
         );
     }
-    let mut writer = BagWriter::create(&args.out).map_err(|e| anyhow::anyhow!("{e}"))?;
+    // The MCAP write (records, zstd) runs on its own thread, overlapping the pipeline.
+    let mut writer = ThreadedBagWriter::create(&args.out).map_err(|e| anyhow::anyhow!("{e}"))?;
     let progress = progress_bar(reader.message_count());
     let mut outputs = Vec::new();
     let mut samples_in = 0u64;
