@@ -205,6 +205,12 @@ pub fn run(args: &ReplayArgs) -> anyhow::Result<ExitCode> {
     let mut last_log_time = 0u64;
     let mut read_error = None;
     let mut input_channels = Vec::new();
+    // Joints known before the input (from the model or the config's `joints`): a recording
+    // none of whose samples names any of them is the wrong config, an error (after the run,
+    // so a recording of several arms with one matching still replays).
+    let configured_joints = pipeline.joint_names().to_vec();
+    let mut joints_match = configured_joints.is_empty();
+    let mut input_joints: Vec<String> = Vec::new();
     for message in reader.messages() {
         let message = match message {
             Ok(m) => m,
@@ -245,6 +251,10 @@ pub fn run(args: &ReplayArgs) -> anyhow::Result<ExitCode> {
         pipeline.recycle(&mut outputs);
         match message.decode::<JointAccelerations>() {
             Ok(sample) => {
+                if !joints_match {
+                    joints_match = sample.name.iter().any(|n| configured_joints.contains(n));
+                    note_joints(&mut input_joints, &sample.name);
+                }
                 let _ = pipeline.process(&sample, &mut outputs);
             }
             Err(err) => {
@@ -274,6 +284,24 @@ pub fn run(args: &ReplayArgs) -> anyhow::Result<ExitCode> {
     }
     if let Some(err) = read_error {
         eprintln!("hodyn replay: warning: input ends early: {err}");
+    }
+    if !joints_match && !input_joints.is_empty() {
+        bail!(
+            "none of the input's joints ({}) is one of the {} joints ({}): every sample was rejected; \
+             give a --config whose robot model (or `joints`) names the recorded joints{}",
+            list_joints(&input_joints),
+            if spline_only {
+                "config's `joints`"
+            } else {
+                "robot model's"
+            },
+            list_joints(&configured_joints),
+            if args.input_topic.is_none() {
+                ", or pick the arm's topic with --input-topic"
+            } else {
+                ""
+            }
+        );
     }
     if samples_in == 0 {
         eprintln!(
@@ -313,6 +341,33 @@ pub fn run(args: &ReplayArgs) -> anyhow::Result<ExitCode> {
             }
         }
     }
+}
+
+/// Most distinct input joint names kept for the no-match error.
+const MAX_NOTED_JOINTS: usize = 64;
+
+/// Adds the names not seen yet (up to [`MAX_NOTED_JOINTS`]).
+fn note_joints(seen: &mut Vec<String>, names: &[String]) {
+    for name in names {
+        if seen.len() < MAX_NOTED_JOINTS && !seen.contains(name) {
+            seen.push(name.clone());
+        }
+    }
+}
+
+/// `a, b, c` (the first 12, then how many more).
+fn list_joints(names: &[String]) -> String {
+    const LISTED: usize = 12;
+    let mut text = names
+        .iter()
+        .take(LISTED)
+        .map(String::as_str)
+        .collect::<Vec<_>>()
+        .join(", ");
+    if names.len() > LISTED {
+        text.push_str(&format!(" … +{} more", names.len() - LISTED));
+    }
+    text
 }
 
 fn same_file(a: &Path, b: &Path) -> bool {
