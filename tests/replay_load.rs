@@ -2,8 +2,13 @@
 //! joints at 1 kHz, HODYN_REPLAY_LOAD_SAMPLES samples, default 1 000 000) is written by the test;
 //! `hodyn replay` runs on it spline-only while the test reads VmRSS from /proc/<pid>/status every
 //! 50 ms. After warm-up (the first fifth of the run) every reading must stay within ±5 MB (the
-//! issue's figure) of the reading at the end of warm-up. The figures are printed (run with
-//! `--nocapture` to see them); README "Replay throughput" reports the 10 M run made by hand:
+//! issue's figure) of the reading at the end of warm-up, plus, upwards, what an MCAP summary
+//! must hold: one chunk index per output chunk written since then (the output's chunk count
+//! from its summary, prorated by time: the chunk rate is steady after warm-up) × the bound
+//! `bag::writer::SUMMARY_BYTES_PER_CHUNK_BOUND` (derived in writer.rs, checked against a
+//! counting allocator by tests/bag_index_memory.rs). That allowance is printed separately, so
+//! what grows and by how much stays visible. The figures are printed (run with `--nocapture`
+//! to see them); README "Replay throughput" reports the 10 M run made by hand:
 //!
 //! ```sh
 //! HODYN_REPLAY_LOAD_SAMPLES=10000000 cargo test --release --test replay_load -- --nocapture
@@ -16,6 +21,7 @@ use std::path::PathBuf;
 use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
 
+use hodyn::bag::writer::SUMMARY_BYTES_PER_CHUNK_BOUND;
 use hodyn::bag::{BagWriter, QosProfile};
 use hodyn::msgs::builtin_interfaces::msg::Time;
 use hodyn::msgs::hodyn_msgs::msg::JointAccelerations;
@@ -66,6 +72,30 @@ fn write_input(path: &std::path::Path, count: u64) {
         writer.write(TOPIC, &message, stamp_ns as u64).unwrap();
     }
     writer.finish().unwrap();
+}
+
+/// Chunks in the summary of the MCAP file at `path` (read with seeks: the file may be GBs).
+fn chunk_count(path: &std::path::Path) -> usize {
+    use mcap::sans_io::summary_reader::{SummaryReadEvent, SummaryReader, SummaryReaderOptions};
+    use std::io::{Read, Seek};
+    let mut file = std::fs::File::open(path).unwrap();
+    let len = file.metadata().unwrap().len();
+    let mut reader =
+        SummaryReader::new_with_options(SummaryReaderOptions::default().with_file_size(len));
+    while let Some(event) = reader.next_event() {
+        match event.unwrap() {
+            SummaryReadEvent::ReadRequest(n) => {
+                let read = file.read(reader.insert(n)).unwrap();
+                reader.notify_read(read);
+            }
+            SummaryReadEvent::SeekRequest(to) => {
+                let position = file.seek(to).unwrap();
+                reader.notify_seeked(position);
+            }
+        }
+    }
+    let summary = reader.finish().expect("the replay output has a summary");
+    summary.chunk_indexes.len()
 }
 
 /// VmRSS of `pid` in bytes, `None` once the process is gone.
@@ -137,8 +167,18 @@ fn replay_memory_stays_flat_over_a_long_recording() {
         readings.len()
     );
     let reference = after[0];
+    let reference_time = readings
+        .iter()
+        .find(|(t, _)| *t >= warm_up)
+        .map_or(warm_up, |&(t, _)| t);
     let (low, high) = (*after.iter().min().unwrap(), *after.iter().max().unwrap());
     let peak = readings.iter().map(|r| r.1).max().unwrap();
+    let chunks = chunk_count(&output);
+    // Chunks written after the reference reading, the output being written at a steady rate.
+    let chunks_since = (chunks as f64 * (elapsed - reference_time).as_secs_f64()
+        / elapsed.as_secs_f64())
+    .ceil() as i64;
+    let index_allowance = chunks_since * SUMMARY_BYTES_PER_CHUNK_BOUND as i64;
     let mb = |b: i64| b as f64 / (1024.0 * 1024.0);
     eprintln!(
         "replay_load: replay {:.1} s ({:.0} samples/s), output {:.1} MB; RSS after warm-up \
@@ -154,11 +194,22 @@ fn replay_memory_stays_flat_over_a_long_recording() {
         mb(peak),
         readings.len()
     );
+    eprintln!(
+        "replay_load: summary chunk indexes: {chunks} output chunks ({:.0} per million samples), \
+         {chunks_since} since warm-up × ≤ {SUMMARY_BYTES_PER_CHUNK_BOUND} B = ≤ {:.2} MB allowed \
+         ({:.2} MB per million samples); growth beyond it {:+.1} MB (bound ±5 MB)",
+        chunks as f64 * 1e6 / count as f64,
+        mb(index_allowance),
+        mb(chunks as i64 * SUMMARY_BYTES_PER_CHUNK_BOUND as i64) * 1e6 / count as f64,
+        mb(high - reference - index_allowance),
+    );
     assert!(
-        high - reference <= FLAT_BYTES && reference - low <= FLAT_BYTES,
-        "RSS not flat: {:.1} MB at the end of warm-up, then {:.1} … {:.1} MB",
+        high - reference <= FLAT_BYTES + index_allowance && reference - low <= FLAT_BYTES,
+        "RSS not flat: {:.1} MB at the end of warm-up, then {:.1} … {:.1} MB (allowed: ±5 MB, \
+         +{:.2} MB for {chunks_since} chunk indexes)",
         mb(reference),
         mb(low),
-        mb(high)
+        mb(high),
+        mb(index_allowance)
     );
 }
