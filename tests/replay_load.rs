@@ -197,10 +197,12 @@ fn replay_memory_stays_flat_over_a_long_recording() {
     eprintln!(
         "replay_load: summary chunk indexes: {chunks} output chunks ({:.0} per million samples), \
          {chunks_since} since warm-up × ≤ {SUMMARY_BYTES_PER_CHUNK_BOUND} B = ≤ {:.2} MB allowed \
-         ({:.2} MB per million samples); growth beyond it {:+.1} MB (bound ±5 MB)",
+         ({:.2} MB per million samples); RSS growth {:.0} B per chunk since warm-up, beyond the \
+         allowance {:+.1} MB (bound ±5 MB)",
         chunks as f64 * 1e6 / count as f64,
         mb(index_allowance),
         mb(chunks as i64 * SUMMARY_BYTES_PER_CHUNK_BOUND as i64) * 1e6 / count as f64,
+        (high - reference) as f64 / chunks_since.max(1) as f64,
         mb(high - reference - index_allowance),
     );
     assert!(

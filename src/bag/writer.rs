@@ -23,18 +23,19 @@ pub const CHUNK_SIZE_BYTES: u64 = 768 * 1024;
 /// at 3 (perf: 37 % → 12 % of the replay). Chunk sizes are unaffected (counted uncompressed).
 pub const ZSTD_LEVEL: i32 = -5;
 
-/// Upper bound of the heap the mcap writer keeps per chunk written, until [`BagWriter::finish`]
-/// writes the summary: the chunk's `records::ChunkIndex`, which rosbag2-compatible readers need
-/// to seek (it cannot be dropped). So a writer's memory grows by chunks × this, ~1.7 k chunks
-/// per million 7-joint replay samples (~1.35 KB uncompressed each, 768 KiB chunks). By analysis
-/// (glibc malloc, 64-bit): the index inline in the writer's `Vec` (while that Vec doubles its
-/// capacity is ≤ 2× its length, and a realloc that copies holds old + new: ≤ 3×), plus its
+/// Upper bound of the memory (heap, and RSS) the mcap writer keeps per chunk written, until
+/// [`BagWriter::finish`] writes the summary: the chunk's `records::ChunkIndex`, which
+/// rosbag2-compatible readers need to seek (it cannot be dropped), so a writer grows by
+/// chunks × this: ~2 000 chunks per million 7-joint replay samples (768 KiB chunks). By
+/// analysis (glibc malloc, 64-bit): the index inline in the writer's `Vec`, counted 4×
+/// (the Vec's capacity is ≤ 2× its length; the copies left behind by earlier reallocations sum
+/// to less than the capacity and may stay resident when malloc cannot return them), plus its
 /// `message_index_offsets: BTreeMap<u16, u64>` (one entry per channel in the chunk: one leaf
 /// node for ≤ 11 channels, 8 + 11·2 + 11·8 + 4 = 122 → 128 B, a 144 B malloc chunk), plus its
 /// `compression` String ("zstd", the 32 B minimum malloc chunk). tests/bag_index_memory.rs
-/// measures the real figure with a counting allocator and checks it against this bound.
+/// measures the heap figure with a counting allocator and checks it against this bound.
 pub const SUMMARY_BYTES_PER_CHUNK_BOUND: usize =
-    3 * std::mem::size_of::<mcap::records::ChunkIndex>() + 144 + 32;
+    4 * std::mem::size_of::<mcap::records::ChunkIndex>() + 144 + 32;
 
 /// The Header record's `library`: fixed, so files do not depend on anything but their content.
 pub const LIBRARY: &str = concat!("hodyn ", env!("CARGO_PKG_VERSION"), " (mcap-rust)");
