@@ -5,5 +5,6 @@ pub mod dds;
 pub mod node;
 pub mod params;
 pub mod pipeline_core;
+pub mod qos;
 pub mod recorder;
 pub mod ros_args;

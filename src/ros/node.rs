@@ -458,7 +458,7 @@ pub async fn run(
                 mapping,
                 &resolved,
                 &ServiceTypeName::new($pkg, $srv),
-                reliable.clone(),
+                super::qos::service_request_qos(),
                 reliable.clone(),
             )
             .map_err(create_err(format!("service {}", resolver.resolve($name))))?

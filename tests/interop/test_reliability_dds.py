@@ -16,8 +16,6 @@ from __future__ import annotations
 import math
 import time
 
-import pytest
-
 from node_helpers import REPO_ROOT, NodeProcess, call_with_retry, node_args, node_env, wait_for
 
 TWO_TR_URDF = REPO_ROOT / "robots" / "two_tr.urdf"
@@ -417,21 +415,15 @@ def test_an_empty_payload_does_not_stop_the_input(hodyn_bin, rclpy_contexts, tmp
     """A zero-length serialized message (rclpy publishes b"" as is) between valid samples, with
     reliable and with best-effort input QoS: the samples after it must still be processed.
 
-    Cause (RustDDS 0.15.1, not hodyn): Fast DDS sends b"" as a DATA submessage with neither the
-    D nor the K flag and no key-hash inline QoS. rtps/reader.rs:805-822 (`data_to_dds_data`)
-    turns that into Err("DATA with no contents") and `handle_data_msg` (reader.rs:573-582) only
-    logs it, so `writer_proxy.received_changes_add` (reader.rs:745) never runs for its sequence
-    number: the writer proxy's `all_ackable_before` and the topic cache's reliable marker
-    (`mark_reliably_received_before`, reader.rs:1223, dds_cache.rs:217) stay at it, and
-    `get_changes_in_range_reliable` (dds_cache.rs:422-444) hands a Reliable DataReader nothing
-    after it. Repairs re-send the same empty DATA, which is discarded again. hodyn's loop never
-    sees a sample or an error (nothing reaches ros2-client's stream), so hodyn cannot count or
-    skip it. The hold ends only when the writer drops the sample from its history (a HEARTBEAT
-    first_sn past it, reader.rs:929) or 16 MiB are withheld (MAX_WITHHELD_BYTES_PER_TOPIC).
-
-    Measured: a reliable KEEP_LAST 1000 publisher → the input stalls after it (xfail below); a
-    reliable KEEP_LAST 5 publisher → the samples after it arrive once it leaves the writer's
-    history (5 samples later, all delivered then); best effort → the samples after it arrive."""
+    Fast DDS sends b"" as a DATA submessage with neither the D nor the K flag and no key-hash
+    inline QoS: no sample can be made of it, and nothing reaches hodyn (so hodyn cannot count
+    it). RustDDS 0.15.1 (rtps/reader.rs:805-822, `data_to_dds_data` → Err("DATA with no
+    contents"), only logged by `handle_data_msg` at 573-582) left its sequence number unmarked,
+    so a Reliable DataReader withheld every later sample until the writer dropped it from its
+    history (measured before the fix: KEEP_LAST 1000 → 9 of 59 outputs; KEEP_LAST 5 → all, 5
+    samples late). The patched copy in vendor/rustdds (vendor/PATCHES.md, patch 1) marks it
+    irrelevant, as a GAP would, and logs it (warning, rate-limited, with a count per reader):
+    every case must now give every output, and the node's log must have one such warning."""
     import rclpy
     from rclpy.executors import SingleThreadedExecutor
     from rclpy.qos import qos_profile_sensor_data
@@ -439,6 +431,7 @@ def test_an_empty_payload_does_not_stop_the_input(hodyn_bin, rclpy_contexts, tmp
     from hodyn_msgs.msg import JointAccelerations, JointHigherDerivatives
 
     results = {}
+    skipped = {}
     # (case, the node's input.qos, the publisher's QoS)
     cases = [
         ("reliable", "reliable", reliable(1000)),
@@ -451,7 +444,8 @@ def test_an_empty_payload_does_not_stop_the_input(hodyn_bin, rclpy_contexts, tmp
             hodyn_bin,
             node_args(ns, {"robot_description_file": str(TWO_TR_URDF), "input.qos": qos_name}),
             tmp_path / f"{case}.log",
-            node_env(),
+            # The default filter plus RustDDS's reader warnings (the skipped DATA's).
+            node_env(RUST_LOG="error,hodyn=warn,ros2_client::rosout=info,rustdds::rtps::reader=warn"),
         )
         try:
             context = rclpy_contexts()
@@ -481,17 +475,12 @@ def test_an_empty_payload_does_not_stop_the_input(hodyn_bin, rclpy_contexts, tmp
         finally:
             code = node.stop()
         assert code == 0, node.log()[-3000:]
+        skipped[case] = node.log_path.read_text().count("Skipping DATA that cannot be a sample")
     expected = GAP_AT - 1
-    print(f"empty payload after sample 10 of {GAP_AT}: outputs {results} (expected {expected} each)")
-    assert results["sensor_data"] == expected, results
-    # The writer evicts the empty sample 5 samples later; the withheld ones are then handed over.
-    assert results["reliable_keep5"] == expected, results
-    if results["reliable"] < expected:
-        pytest.xfail(
-            f"reliable input stalls after an empty payload: {results['reliable']} of {expected} outputs. "
-            "RustDDS 0.15.1 rtps/reader.rs:805-822 discards a DATA without payload or key hash "
-            "(Err 'DATA with no contents') and handle_data_msg (reader.rs:573-582) never marks its "
-            "sequence number received, so the Reliable DataReader withholds every later sample "
-            "(dds_cache.rs:422-444) until the writer drops it from its history; nothing reaches "
-            "hodyn, which cannot work around it"
-        )
+    print(
+        f"empty payload after sample 10 of {GAP_AT}: outputs {results} (expected {expected} each), "
+        f"skip warnings {skipped}"
+    )
+    assert results == {case: expected for case, _, _ in cases}, results
+    # Logged once per node: the repairs of the skipped DATA are ignored as already received.
+    assert skipped == {case: 1 for case, _, _ in cases}, skipped

@@ -213,10 +213,10 @@ def test_service_requests_are_bounded_over_dds(hodyn_bin, rclpy_contexts, tmp_pa
 
 
 def test_a_ten_million_stamp_request_leaves_the_node_serving(hodyn_bin, rclpy_contexts, tmp_path):
-    """10^7 stamps = an 80 MB request of CDR, sent three times. Measured: DDS delivers it (Fast DDS
-    fragments it, RustDDS reassembles it) and the node refuses it with the limit after ~7 s; it
-    stays alive and answers a small request right after each. Its memory is checked too (xfail
-    while each such request stays resident, see below)."""
+    """10^7 stamps = an 80 MB request of CDR, sent three times (HODYN_HUGE_REQUEST_ROUNDS).
+    Measured: DDS delivers it (Fast DDS fragments it, RustDDS reassembles it) and the node refuses
+    it with the limit after ~7 s; it stays alive and answers a small request right after each.
+    Its memory stays bounded: at most one such request resident, whatever their number."""
     from hodyn_msgs.srv import Evaluate
 
     node = start_node(hodyn_bin, tmp_path, "svc_huge")
@@ -252,20 +252,115 @@ def test_a_ten_million_stamp_request_leaves_the_node_serving(hodyn_bin, rclpy_co
             )
         )
         # Memory: one 80 MB request must be held while it is reassembled and decoded, but later
-        # ones should reuse that memory. Known failure (measured): each request stays resident
-        # (~78 MB more RSS per request, 12 requests → 1.1 GB), in the DDS receive path before the
-        # request reaches the pipeline (likely RustDDS's topic cache, which keeps max(64, depth)
-        # samples without ResourceLimits; ros2-client's QosProfile cannot set them); recorded as
-        # xfail until fixed, so it cannot pass unseen.
+        # ones should reuse that memory. Before the fix each request stayed resident (~78 MB more
+        # RSS per request, 12 requests → 1.1 GB): RustDDS's topic cache kept max(64, depth)
+        # samples without ResourceLimits, which ros2-client's QosProfile could not set. Now the
+        # request readers keep one (src/ros/qos.rs, vendor/PATCHES.md patches 3 and 4), so:
+        # (1) no growth from request to request: less than half a request each (the tolerance
+        # the xfail used); (2) at most one request resident after each round, plus the same half
+        # a request for the decoding's leftovers and the allocator.
+        request_kb = 10_000_000 * 8 // 1000
         growth_kb = rounds[-1][2] - rounds[0][2]
         per_request_kb = growth_kb / max(1, len(rounds) - 1)
-        if per_request_kb >= 40_000:
-            code = node.stop()
-            assert code == 0, node.log()[-3000:]
-            pytest.xfail(
-                f"node RSS grows {per_request_kb / 1000:.0f} MB per 80 MB request "
-                f"({rounds[0][2]} → {rounds[-1][2]} kB over {len(rounds)} requests)"
-            )
+        assert per_request_kb < request_kb / 2, (
+            f"node RSS grows {per_request_kb / 1000:.0f} MB per 80 MB request "
+            f"({rounds[0][2]} → {rounds[-1][2]} kB over {len(rounds)} requests)"
+        )
+        resident_kb = max(r for _, _, r in rounds) - rss_before
+        assert resident_kb < 1.5 * request_kb, (
+            f"{resident_kb} kB more than before the requests: more than one 80 MB request resident"
+        )
     finally:
         code = node.stop()
     assert code == 0, node.log()[-3000:]
+
+
+def test_concurrent_requests_are_all_answered(hodyn_bin, rclpy_contexts, tmp_path):
+    """The request readers keep last 1 (src/ros/qos.rs): bursts of concurrent small requests,
+    past several of RustDDS's topic-cache collections (at every 64th small request of a client,
+    and every 4 s), must all be answered, each with its own stamp. (Measured with a cache bound
+    of one request instead, ResourceLimits max_samples 1: 10 of 320 got no reply.)"""
+    from hodyn_msgs.srv import Evaluate
+
+    node = start_node(hodyn_bin, tmp_path, "svc_burst")
+    try:
+        peer, executor, clients = peer_with_samples(rclpy_contexts, node, "svc_burst_peer")
+        client = clients["evaluate"]
+        # 320 requests: 5 collections at insert; paced over 6 s, so at least one 4 s collection
+        bursts, per_burst, pause_s = 40, 8, 0.15
+        unanswered = 0
+        started = time.monotonic()
+        for burst in range(bursts):
+            futures = []
+            for k in range(per_burst):
+                index = 100 + (burst * per_burst + k) % 290
+                request = Evaluate.Request()
+                request.stamps = [time_msg(START_NS + index * PERIOD_NS)]
+                futures.append((index, client.call_async(request)))
+            deadline = time.monotonic() + 5.0
+            while not all(f.done() for _, f in futures) and time.monotonic() < deadline:
+                executor.spin_once(timeout_sec=0.01)
+            for index, future in futures:
+                if not future.done():
+                    unanswered += 1
+                    client.remove_pending_request(future)
+                    continue
+                reply = future.result()
+                assert reply.success, reply.message
+                assert [stamp_ns(d) for d in reply.derivatives] == [START_NS + index * PERIOD_NS]
+            time.sleep(pause_s)
+        print(
+            f"{bursts} bursts of {per_burst} concurrent ~/evaluate calls in {time.monotonic() - started:.1f} s: "
+            f"{unanswered} unanswered"
+        )
+        assert unanswered == 0, f"{unanswered} of {bursts * per_burst} concurrent requests got no reply"
+    finally:
+        code = node.stop()
+    assert code == 0, node.log()[-3000:]
+
+
+def test_fragmented_replies_reach_rclpy(hodyn_bin, rclpy_contexts, tmp_path):
+    """Replies larger than one datagram, which RustDDS sends as DATA_FRAGs, reach an rclpy (Fast
+    DDS) client. On loopback (MTU 65536) replies below 60 000 B are never fragmented, so this test
+    lowers the loopback MTU of the suite's private network namespace to an Ethernet-like 1500 for
+    its own node (restored after). Before vendor/PATCHES.md patch 4, RustDDS put a stray byte
+    before a DATA_FRAG's inline QoS (a service reply's related_sample_identity) and Fast DDS
+    dropped every fragmented reply: measured, replies of 1 868 B and more never arrived (1 260 B
+    did), as seen before outside the namespace, where a real interface's MTU applies."""
+    import subprocess
+
+    from hodyn_msgs.srv import Evaluate, GetSegments
+
+    if os.environ.get("HODYN_INTEROP_IN_NETNS") != "1":
+        pytest.skip("changes the loopback MTU: only inside the suite's private network namespace (tests/interop/run.sh)")
+    mtu_path = "/sys/class/net/lo/mtu"
+    with open(mtu_path) as f:
+        mtu_before = f.read().strip()
+    subprocess.run(["ip", "link", "set", "lo", "mtu", "1500"], check=True)
+    node = None
+    try:
+        node = start_node(hodyn_bin, tmp_path, "svc_frag")
+        peer, executor, clients = peer_with_samples(rclpy_contexts, node, "svc_frag_peer")
+        from rclpy.serialization import serialize_message
+
+        reply_bytes = []
+        for k in (1, 2, 3, 8, 32, 91):  # 652 B … 55 372 B of CDR for the 2TR robot
+            request = Evaluate.Request()
+            request.stamps = [time_msg(START_NS + (SAMPLES - 2 - i) * PERIOD_NS) for i in range(k)]
+            reply = call_with_retry(executor, clients["evaluate"], request, attempts=3, per_call_s=3.0)
+            assert reply.success and len(reply.derivatives) == k, (k, reply.message)
+            reply_bytes.append(len(serialize_message(reply)))
+        request = GetSegments.Request()
+        request.joints = []
+        request.start, request.end = time_msg(START_NS + 100 * PERIOD_NS), time_msg(START_NS + 120 * PERIOD_NS)
+        segments = call_with_retry(executor, clients["get_segments"], request, attempts=3, per_call_s=3.0)
+        assert segments.success and len(segments.segments) >= 20 * 3, segments.message
+        reply_bytes.append(len(serialize_message(segments)))
+        # Above one 1500-byte datagram: these went as DATA_FRAGs.
+        assert max(reply_bytes) > 50_000 and reply_bytes[-1] > 1500, reply_bytes
+        print(f"loopback MTU 1500: replies of {reply_bytes} bytes of CDR arrived")
+    finally:
+        if node is not None:
+            code = node.stop()
+        subprocess.run(["ip", "link", "set", "lo", "mtu", mtu_before], check=True)
+    assert code == 0, node.log_path.read_text()[-3000:]
