@@ -6,7 +6,9 @@
 //!
 //! A third path is the node's shape without its work: a relay process that republishes each
 //! sample (two DDS hops, like sample → node → output), so the node's own cost is the
-//! difference to it. The paths alternate in 1 s rounds (raw, relay, node, raw, …) so all see
+//! difference to it. Two nodes run: the default input thread (`/bench`) and, for comparison,
+//! the former design's tokio input task (`/bench_task`, `HODYN_INPUT_PATH=task`).
+//! The paths alternate in 1 s rounds (raw, relay, node, node task, raw, …) so all see
 //! the same machine load. Each sample's send instant is stored before it is published; a publishing
 //! thread paces the stream (sleep, then spin the last 150 µs), receivers are tokio tasks.
 //! Outputs measured: `joint_higher_derivatives` (the node's first output for a sample) and
@@ -28,6 +30,9 @@ use hodyn::msgs::hodyn_msgs::msg::{JointAccelerations, JointHigherDerivatives};
 use hodyn::msgs::sensor_msgs::msg::JointState;
 use ros_support::*;
 use ros2_client::Subscription;
+
+/// One discovery wait of the bench's endpoints.
+type Wait<'a> = std::pin::Pin<Box<dyn std::future::Future<Output = ()> + Send + 'a>>;
 
 const PERIOD_NS: i64 = 1_000_000;
 const PER_ROUND: i64 = 1000;
@@ -136,7 +141,7 @@ async fn bench() {
     let size = hodyn::ros::node::cdr_len(&sample(0, PERIOD_NS, &names));
     println!(
         "latency bench: {} joints, JointAccelerations {size} bytes CDR, 1 kHz, {rounds} × \
-         ({PER_ROUND} raw + {PER_ROUND} through the node), domain {}, loopback",
+         ({PER_ROUND} raw, relayed, through the node, through the task-path node), domain {}, loopback",
         names.len(),
         dds.domain_id
     );
@@ -151,21 +156,57 @@ async fn bench() {
     let relay_out = subscription::<JointAccelerations>(&mut b, "/relay/out");
 
     let node = spawn_node(&dds, "/bench", None);
+    let node_task = spawn_node_with_env(
+        &dds,
+        "/bench_task",
+        None,
+        &[(hodyn::ros::node::InputPath::ENV, "task")],
+    );
     let (_cs, mut s) = peer(&dds, "bench_sensor");
     let input = publisher::<JointAccelerations>(&mut s, "/bench/joint_accelerations", 100);
     let states = subscription::<JointState>(&mut s, "/bench/estimated_joint_states");
     let derivatives =
         subscription::<JointHigherDerivatives>(&mut s, "/bench/joint_higher_derivatives");
-    let matched = tokio::time::timeout(Duration::from_secs(20), async {
-        raw_pub.wait_for_subscription(&a).await;
-        relay_in.wait_for_subscription(&a).await;
-        relay_out.wait_for_publisher(&b).await;
-        input.wait_for_subscription(&s).await;
-        states.wait_for_publisher(&s).await;
-        derivatives.wait_for_publisher(&s).await;
-    })
-    .await;
-    assert!(matched.is_ok(), "discovery did not complete within 20 s");
+    let input_t = publisher::<JointAccelerations>(&mut s, "/bench_task/joint_accelerations", 100);
+    let states_t = subscription::<JointState>(&mut s, "/bench_task/estimated_joint_states");
+    let derivatives_t =
+        subscription::<JointHigherDerivatives>(&mut s, "/bench_task/joint_higher_derivatives");
+    let discovery = Instant::now() + Duration::from_secs(20);
+    let waits: [(&str, Wait<'_>); 9] = [
+        (
+            "raw_bench subscriber",
+            Box::pin(raw_pub.wait_for_subscription(&a)),
+        ),
+        ("relay input", Box::pin(relay_in.wait_for_subscription(&a))),
+        ("relay output", Box::pin(relay_out.wait_for_publisher(&b))),
+        ("/bench input", Box::pin(input.wait_for_subscription(&s))),
+        ("/bench states", Box::pin(states.wait_for_publisher(&s))),
+        (
+            "/bench derivatives",
+            Box::pin(derivatives.wait_for_publisher(&s)),
+        ),
+        (
+            "/bench_task input",
+            Box::pin(input_t.wait_for_subscription(&s)),
+        ),
+        (
+            "/bench_task states",
+            Box::pin(states_t.wait_for_publisher(&s)),
+        ),
+        (
+            "/bench_task derivatives",
+            Box::pin(derivatives_t.wait_for_publisher(&s)),
+        ),
+    ];
+    for (what, wait) in waits {
+        let matched = tokio::time::timeout_at(discovery.into(), wait).await;
+        if matched.is_err() {
+            let _ = relay_process.kill();
+            let _ = stop_node(node);
+            let _ = stop_node(node_task);
+            panic!("discovery did not complete within 20 s: {what} not matched");
+        }
+    }
     tokio::time::sleep(Duration::from_millis(500)).await;
 
     let total = (rounds * PER_ROUND) as usize;
@@ -173,6 +214,7 @@ async fn bench() {
     let sent_raw: Arc<Vec<AtomicU64>> = Arc::new((0..total).map(|_| AtomicU64::new(0)).collect());
     let sent_node: Arc<Vec<AtomicU64>> = Arc::new((0..total).map(|_| AtomicU64::new(0)).collect());
     let sent_relay: Arc<Vec<AtomicU64>> = Arc::new((0..total).map(|_| AtomicU64::new(0)).collect());
+    let sent_task: Arc<Vec<AtomicU64>> = Arc::new((0..total).map(|_| AtomicU64::new(0)).collect());
     let (stop, stopped) = tokio::sync::watch::channel(false);
     let raw_rx = spawn_receiver(raw_sub, base, stopped.clone(), |m: &JointAccelerations| {
         index_of(m.header.stamp.as_nanos(), PERIOD_NS)
@@ -193,6 +235,15 @@ async fn bench() {
         stopped.clone(),
         |m: &JointHigherDerivatives| index_of(m.header.stamp.as_nanos(), PERIOD_NS) + 1,
     );
+    let states_t_rx = spawn_receiver(states_t, base, stopped.clone(), |m: &JointState| {
+        index_of(m.header.stamp.as_nanos(), PERIOD_NS) + 1
+    });
+    let derivatives_t_rx = spawn_receiver(
+        derivatives_t,
+        base,
+        stopped.clone(),
+        |m: &JointHigherDerivatives| index_of(m.header.stamp.as_nanos(), PERIOD_NS) + 1,
+    );
 
     let pacing = Pacing {
         rate_hz: 1000.0,
@@ -206,6 +257,7 @@ async fn bench() {
             (&raw_pub, &sent_raw),
             (&relay_in, &sent_relay),
             (&input, &sent_node),
+            (&input_t, &sent_task),
         ] {
             failures += tokio::task::block_in_place(|| {
                 publish_paced(publisher, first, PER_ROUND, pacing, &names, sent)
@@ -224,7 +276,13 @@ async fn bench() {
         &derivatives_rx.await.expect("derivatives receiver"),
         &sent_node,
     );
+    let task_states = latencies_us(&states_t_rx.await.expect("states receiver"), &sent_task);
+    let task_first = latencies_us(
+        &derivatives_t_rx.await.expect("derivatives receiver"),
+        &sent_task,
+    );
     let report = stop_node(node);
+    let report_task = stop_node(node_task);
 
     println!(
         "| path (1 kHz, {} joints, {size} B input) | received / sent | p50 µs | p90 µs | p99 µs | max µs |",
@@ -259,6 +317,22 @@ async fn bench() {
             total - 1
         )
     );
+    println!(
+        "{}",
+        row(
+            "… same through a node with the tokio input task (first output)",
+            &task_first,
+            total - 1
+        )
+    );
+    println!(
+        "{}",
+        row(
+            "… same through a node with the tokio input task (last estimate)",
+            &task_states,
+            total - 1
+        )
+    );
     let (raw50, raw99) = (quantile(&raw, 0.5), quantile(&raw, 0.99));
     let (r50, r99) = (quantile(&relayed, 0.5), quantile(&relayed, 0.99));
     let (n50, n99) = (quantile(&e2e_states, 0.5), quantile(&e2e_states, 0.99));
@@ -279,6 +353,17 @@ async fn bench() {
     );
     println!("node: {}", report.summary);
     println!("node: {}", report.stages);
+    let (t50, t99) = (quantile(&task_states, 0.5), quantile(&task_states, 0.99));
+    println!(
+        "estimated_joint_states, input thread vs tokio input task: p50 {:.2}× ({:+.0} µs), \
+         p99 {:.2}× ({:+.0} µs)",
+        n50 / t50,
+        n50 - t50,
+        n99 / t99,
+        n99 - t99
+    );
+    println!("node (input task): {}", report_task.summary);
+    println!("node (input task): {}", report_task.stages);
     if let Ok(load) = std::fs::read_to_string("/proc/loadavg") {
         println!("load average at the end: {}", load.trim());
     }

@@ -1,5 +1,5 @@
 //! A robot model changing while running (`Pipeline::set_model`, what the live node does when
-//! `/robot_description` is republished): every output built after the change equals that of a
+//! its `robot_description` topic is republished): every output built after the change equals that of a
 //! pipeline that had the new model from the start, every one before equals the old model's; a
 //! model with other joints is refused with a reason naming them and changes nothing. The
 //! end-to-end version with a real node and rclpy is `tests/interop/test_faults.py`.

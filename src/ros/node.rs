@@ -2,21 +2,28 @@
 //! per output topic, the three hodyn services, the parameter services, `/diagnostics` at 1 Hz
 //! wall clock and the optional recording.
 //!
-//! Everything that touches the processing core runs in one task (a `select!` loop), so the
-//! core needs no lock; samples, service calls and parameter changes are handled in arrival
-//! order. The core is behind [`Core`] so the transport can be tested on its own.
+//! The input samples are handled on their own OS thread, which blocks on the DDS reader (mio)
+//! and processes and publishes each sample itself: no async runtime between the RustDDS event
+//! loop and the core (the tokio wake-up was the largest stage of the node's latency). Services,
+//! parameters, the robot description and diagnostics stay in one tokio task (a `select!`
+//! loop). Both sides share the core under one lock ([`Processing`]), so a service call or a
+//! model change lands between two samples. The core is behind [`Core`] so the transport can be
+//! tested on its own.
 
 use std::future::Future;
 use std::path::PathBuf;
 use std::pin::Pin;
+use std::sync::atomic::{AtomicBool, Ordering as AtomicOrdering};
 use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
 
 use futures::StreamExt;
 use ros2_client::qos::History;
 use ros2_client::{
-    Node, NodeOptions, Publisher, ServiceMapping, ServiceTypeName, log::LogLevel, rosout,
+    Node, NodeOptions, Publisher, ServiceMapping, ServiceTypeName, Subscription, log::LogLevel,
+    rosout,
 };
+use rustdds::mio1;
 
 use super::dds::{self, DdsEnvironment, NameResolver};
 use super::params::{Change, ParameterSet};
@@ -48,7 +55,9 @@ pub mod topics {
     pub const JOINT_STATE: &str = "estimated_joint_states";
     pub const SEGMENTS: &str = "segments";
     pub const DIAGNOSTICS: &str = "/diagnostics";
-    pub const ROBOT_DESCRIPTION: &str = "/robot_description";
+    /// Relative, as robot_state_publisher publishes it: `/arm1/robot_description` in
+    /// namespace `/arm1` (remappable with `-r robot_description:=...`).
+    pub const ROBOT_DESCRIPTION: &str = "robot_description";
 }
 
 /// One output message of the core (the pipeline's output type).
@@ -370,7 +379,7 @@ pub async fn run(
         &options.config_files,
         &options.extra_parameters,
     )?;
-    let (mut parameters, mut config) = ParameterSet::new(&values)?;
+    let (mut parameters, config) = ParameterSet::new(&values)?;
     let mapping_parameter = match parameters.get("services.mapping") {
         Some(ParameterValue::String(s)) => s.clone(),
         _ => "auto".into(),
@@ -435,7 +444,7 @@ pub async fn run(
         }};
     }
     // In the order of Published::TOPICS (kind()).
-    let mut outputs = Outputs {
+    let outputs = Outputs {
         writers: [
             out!(topics::DERIVATIVES, JointHigherDerivatives),
             out!(topics::ENERGIES, AccelerationEnergies),
@@ -546,41 +555,16 @@ pub async fn run(
             config.robot_description.clone(),
         ));
     }
+    let description_topic = resolver.resolve(topics::ROBOT_DESCRIPTION);
     let description_sub = if model_text.is_none() {
         let t = topic!(topics::ROBOT_DESCRIPTION, RosString, &dds::latched_qos());
         Some(
             node.create_subscription::<RosString>(&t, Some(dds::latched_qos()))
-                .map_err(create_err("the /robot_description subscription"))?,
+                .map_err(create_err(format!("the {description_topic} subscription")))?,
         )
     } else {
         None
     };
-
-    let mut core: Option<Box<dyn Core>> = None;
-    let build_core = |text: Option<&(String, String)>,
-                      config: &HodynConfig|
-     -> Result<Box<dyn Core>, NodeError> {
-        let model = match text {
-            Some((source, urdf)) => Some(
-                model_from_urdf(urdf, config)
-                    .map_err(|e| NodeError::Model(format!("{source}: {e}")))?,
-            ),
-            None => None,
-        };
-        factory(config, model).map_err(NodeError::Core)
-    };
-    if model_text.is_some() {
-        core = Some(build_core(model_text.as_ref(), &config)?);
-        rosout!(
-            node,
-            LogLevel::Info,
-            "robot model from {}",
-            model_text
-                .as_ref()
-                .map(|(s, _)| s.as_str())
-                .unwrap_or_default()
-        );
-    }
 
     // Recording.
     let recorder = if config.record_path.is_empty() {
@@ -610,24 +594,64 @@ pub async fn run(
         Some(rec)
     };
     let input_topic_name = resolver.resolve(topics::INPUT);
+    let input_path = InputPath::from_env();
 
     rosout!(
         node,
         LogLevel::Info,
-        "{} ready: input {} ({}), services {} ({:?} mapping), domain {}",
+        "{} ready: input {} ({}, {}), services {} ({:?} mapping), domain {}",
         resolver.node_fqn(),
         input_topic_name,
         match config.input_qos {
             InputQos::SensorData => "sensor_data",
             InputQos::Reliable => "reliable",
         },
+        input_path.describe(),
         resolver.resolve("~/evaluate"),
         mapping,
         options.dds.domain_id
     );
 
+    // Said at start-up when the file could not be created.
+    let mut said_recording_failure = recorder
+        .as_ref()
+        .is_some_and(|r| r.stats().failure().is_some());
+    let (to_node, mut from_input) = tokio::sync::mpsc::unbounded_channel::<FromInput>();
+    let state = Arc::new(Mutex::new(Processing {
+        core: None,
+        config,
+        model_text,
+        factory,
+        outputs,
+        recorder,
+        out: Vec::with_capacity(16),
+        to_record: Vec::with_capacity(16),
+        timing: TimingRing::new(),
+        stages: Stages::new(),
+        received: 0,
+        rejected: 0,
+        last_input_log_ns: 0,
+        said_spline_only: false,
+        live: options.live.clone(),
+        input_topic_name: input_topic_name.clone(),
+        to_node: to_node.clone(),
+    }));
+    {
+        let mut st = lock(&state);
+        if st.model_text.is_some() {
+            st.ensure_core()?;
+            let source = st.model_text.as_ref().map(|(s, _)| s.clone());
+            rosout!(
+                node,
+                LogLevel::Info,
+                "robot model from {}",
+                source.unwrap_or_default()
+            );
+        }
+    }
+    let input_handle = InputHandle::start(input_path, input, Arc::clone(&state), to_node)?;
+
     let mut shutdown = shutdown;
-    let mut input_stream = Box::pin(input.async_stream());
     let mut evaluate_stream = evaluate.receive_request_stream();
     let mut get_segments_stream = get_segments.receive_request_stream();
     let mut reset_stream = reset.receive_request_stream();
@@ -641,46 +665,12 @@ pub async fn run(
     let mut diagnostics_timer = tokio::time::interval(Duration::from_secs(1));
     diagnostics_timer.set_missed_tick_behavior(tokio::time::MissedTickBehavior::Delay);
 
-    let mut out: Vec<Published> = Vec::with_capacity(16);
-    let mut to_record: Vec<(usize, Vec<u8>)> = Vec::with_capacity(16);
-    let mut timing = TimingRing::new();
-    let mut stages = Stages::new();
-    let mut received: u64 = 0;
-    let mut last_input_log_ns: u64 = 0;
-    let mut rejected: u64 = 0;
     let mut received_at_last_report: u64 = 0;
     let mut last_report = Instant::now();
-    let mut said_spline_only = false;
     // Robot descriptions applied after the first (on the topic) and the last one refused.
     let mut model_changes: u64 = 0;
     let mut model_rejection: Option<String> = None;
-    // Said at start-up when the file could not be created.
-    let mut said_recording_failure = recorder
-        .as_ref()
-        .is_some_and(|r| r.stats().failure().is_some());
-    let live = options.live.clone();
-
-    let ensure_core = |core: &mut Option<Box<dyn Core>>,
-                       said: &mut bool,
-                       node: &Node,
-                       model_text: &Option<(String, String)>,
-                       config: &HodynConfig|
-     -> Result<(), NodeError> {
-        if core.is_none() {
-            if model_text.is_none() && !*said {
-                *said = true;
-                rosout!(
-                    *node,
-                    LogLevel::Info,
-                    "no robot model (robot_description_file, robot_description or {}): spline-only, \
-                     no torques or energies",
-                    topics::ROBOT_DESCRIPTION
-                );
-            }
-            *core = Some(build_core(model_text.as_ref(), config)?);
-        }
-        Ok(())
-    };
+    let mut input_error: Option<NodeError> = None;
 
     async fn next_opt<S: futures::Stream + Unpin>(s: &mut Option<S>) -> Option<S::Item> {
         match s {
@@ -689,85 +679,28 @@ pub async fn run(
         }
     }
 
+    // Services, parameters, the robot description and diagnostics; the samples are handled
+    // by the input path (see InputHandle), both under the one lock of `state`.
     loop {
         tokio::select! {
             biased;
             () = &mut shutdown => break,
-            sample = input_stream.next() => {
-                let Some(sample) = sample else { break };
-                let (msg, info) = match sample {
-                    Ok(m) => m,
-                    Err(e) => {
-                        // Undecodable (truncated, wrong encapsulation): counted as malformed_cdr
-                        // and warned like any rejection (rate-limited).
-                        received += 1;
-                        rejected += 1;
-                        if let Some(c) = core.as_mut() {
-                            c.reject_malformed(&format!("{e:?}"));
-                        }
-                        if rejected <= 5 || rejected.is_power_of_two() {
-                            rosout!(node, LogLevel::Warn, "{input_topic_name}: sample rejected ({rejected} so far): undecodable: {e:?}");
-                        }
-                        continue;
-                    }
-                };
-                let started = Instant::now();
-                let started_wall_ns = wall_clock_ns();
-                received += 1;
-                ensure_core(&mut core, &mut said_spline_only, &node, &model_text, &config)?;
-                let Some(c) = core.as_mut() else { continue };
-                // The input's log time in the recording: its header stamp (time from stamps
-                // only, so a recording is reproducible).
-                last_input_log_ns = msg.header.stamp.as_nanos().max(0) as u64;
-                out.clear();
-                let processed = c.process(&msg, &mut out);
-                let processed_at = Instant::now();
-                if let Some(live) = &live {
-                    update_live_outputs(live, &out);
+            message = from_input.recv() => match message {
+                Some(FromInput::Log(level, text)) => rosout!(node, level, "{text}"),
+                Some(FromInput::Failed(e)) => {
+                    input_error = Some(e);
+                    break;
                 }
-                // Publish first; recording and bookkeeping wait until the outputs are on
-                // their way.
-                let keep = recorder.is_some();
-                for p in out.drain(..) {
-                    if let Some(cdr) = outputs.publish(&p, keep) {
-                        to_record.push((p.kind(), cdr));
-                    }
-                }
-                let published_at = Instant::now();
-                if let Some(rec) = &recorder {
-                    rec.record(&input_topic_name, &msg, last_input_log_ns);
-                    for (kind, cdr) in to_record.drain(..) {
-                        rec.record_cdr(&outputs.names[kind], cdr, last_input_log_ns);
-                    }
-                }
-                let ns = |from: Instant, to: Instant| to.saturating_duration_since(from).as_nanos() as u64;
-                if let (Some(source), Some(stored)) = (info.source_timestamp(), info.received_timestamp()) {
-                    let (source, stored) = (source.to_nanos(), stored.to_nanos());
-                    stages.rings[0].push(stored.saturating_sub(source).max(0) as u64);
-                    stages.rings[1].push(started_wall_ns.saturating_sub(stored).max(0) as u64);
-                }
-                stages.rings[2].push(ns(started, processed_at));
-                stages.rings[3].push(ns(processed_at, published_at));
-                timing.push(ns(started, processed_at));
-                if let Err(reason) = processed {
-                    rejected += 1;
-                    if rejected <= 5 || rejected.is_power_of_two() {
-                        rosout!(node, LogLevel::Warn, "{input_topic_name}: sample rejected ({rejected} so far): {reason}");
-                    }
-                }
-                if let Some(live) = &live {
-                    if let Ok(mut l) = live.lock() {
-                        l.received = received;
-                        l.rejected = rejected;
-                        l.latest_latency_us = Some(started.elapsed().as_secs_f64() * 1e6);
-                    }
-                }
-            }
+                None => break,
+            },
             req = evaluate_stream.next() => {
                 if let Some(Ok((id, req))) = req {
-                    ensure_core(&mut core, &mut said_spline_only, &node, &model_text, &config)?;
-                    if let Some(c) = core.as_ref() {
-                        let resp = c.evaluate(&req);
+                    let resp = {
+                        let mut st = lock(&state);
+                        st.ensure_core()?;
+                        st.core.as_ref().map(|c| c.evaluate(&req))
+                    };
+                    if let Some(resp) = resp {
                         if let Err(e) = evaluate.send_response(id, resp) {
                             rosout!(node, LogLevel::Warn, "~/evaluate: reply failed: {e:?}");
                         }
@@ -776,9 +709,12 @@ pub async fn run(
             }
             req = get_segments_stream.next() => {
                 if let Some(Ok((id, req))) = req {
-                    ensure_core(&mut core, &mut said_spline_only, &node, &model_text, &config)?;
-                    if let Some(c) = core.as_ref() {
-                        let resp = c.get_segments(&req);
+                    let resp = {
+                        let mut st = lock(&state);
+                        st.ensure_core()?;
+                        st.core.as_ref().map(|c| c.get_segments(&req))
+                    };
+                    if let Some(resp) = resp {
                         if let Err(e) = get_segments.send_response(id, resp) {
                             rosout!(node, LogLevel::Warn, "~/get_segments: reply failed: {e:?}");
                         }
@@ -787,9 +723,12 @@ pub async fn run(
             }
             req = reset_stream.next() => {
                 if let Some(Ok((id, req))) = req {
-                    ensure_core(&mut core, &mut said_spline_only, &node, &model_text, &config)?;
-                    if let Some(c) = core.as_mut() {
-                        let resp = c.reset(&req);
+                    let resp = {
+                        let mut st = lock(&state);
+                        st.ensure_core()?;
+                        st.core.as_mut().map(|c| c.reset(&req))
+                    };
+                    if let Some(resp) = resp {
                         rosout!(node, LogLevel::Info, "~/reset: {}", if resp.success { "done" } else { resp.message.as_str() });
                         if let Err(e) = reset.send_response(id, resp) {
                             rosout!(node, LogLevel::Warn, "~/reset: reply failed: {e:?}");
@@ -820,12 +759,16 @@ pub async fn run(
             req = p_set_stream.next() => {
                 if let Some(Ok((id, req))) = req {
                     let (mut resp, changes) = parameters.handle_set(req);
-                    for change in &changes {
-                        if let Err(reason) = apply_change(&node, change, &mut config, core.as_deref_mut()) {
-                            parameters.restore(&change.name, change.old.clone());
-                            if let Some(r) = resp.results.get_mut(change.index) {
-                                r.successful = false;
-                                r.reason = reason;
+                    {
+                        let mut guard = lock(&state);
+                        let st = &mut *guard;
+                        for change in &changes {
+                            if let Err(reason) = apply_change(&node, change, &mut st.config, st.core.as_deref_mut()) {
+                                parameters.restore(&change.name, change.old.clone());
+                                if let Some(r) = resp.results.get_mut(change.index) {
+                                    r.successful = false;
+                                    r.reason = reason;
+                                }
                             }
                         }
                     }
@@ -835,44 +778,49 @@ pub async fn run(
             req = p_set_atomic_stream.next() => {
                 if let Some(Ok((id, req))) = req {
                     let (mut result, changes) = parameters.handle_set_atomically(req);
-                    let mut failed = None;
-                    for change in &changes {
-                        if let Err(reason) = apply_change(&node, change, &mut config, core.as_deref_mut()) {
-                            failed = Some(reason);
-                            break;
-                        }
-                    }
-                    if let Some(reason) = failed {
+                    {
+                        let mut guard = lock(&state);
+                        let st = &mut *guard;
+                        let mut failed = None;
                         for change in &changes {
-                            parameters.restore(&change.name, change.old.clone());
-                            let _ = apply_change(&node, &Change { value: change.old.clone(), ..change.clone() }, &mut config, core.as_deref_mut());
+                            if let Err(reason) = apply_change(&node, change, &mut st.config, st.core.as_deref_mut()) {
+                                failed = Some(reason);
+                                break;
+                            }
                         }
-                        result.successful = false;
-                        result.reason = reason;
+                        if let Some(reason) = failed {
+                            for change in &changes {
+                                parameters.restore(&change.name, change.old.clone());
+                                let _ = apply_change(&node, &Change { value: change.old.clone(), ..change.clone() }, &mut st.config, st.core.as_deref_mut());
+                            }
+                            result.successful = false;
+                            result.reason = reason;
+                        }
                     }
                     let _ = p_set_atomic.send_response(id, rcl::SetParametersAtomicallyResponse { result });
                 }
             }
             description = next_opt(&mut description_stream) => {
                 if let Some(Ok((msg, _))) = description {
+                    // Under the lock, so a new model takes effect at a sample boundary.
+                    let mut st = lock(&state);
                     // Latched: a late joiner or a republish delivers the same text again.
-                    let unchanged = model_text.as_ref().is_some_and(|(_, text)| *text == msg.data);
+                    let unchanged = st.model_text.as_ref().is_some_and(|(_, text)| *text == msg.data);
                     if !unchanged {
-                        let outcome = apply_description(&msg.data, &config, &mut core, &build_core);
-                        match outcome {
+                        match st.apply_description(&description_topic, &msg.data) {
                             Ok(()) => {
-                                let first = model_text.is_none();
-                                model_text = Some((topics::ROBOT_DESCRIPTION.to_owned(), msg.data));
+                                let first = st.model_text.is_none();
+                                st.model_text = Some((description_topic.clone(), msg.data));
                                 model_rejection = None;
-                                if first && received == 0 {
-                                    rosout!(node, LogLevel::Info, "robot model from {}", topics::ROBOT_DESCRIPTION);
+                                if first && st.received == 0 {
+                                    rosout!(node, LogLevel::Info, "robot model from {description_topic}");
                                 } else {
                                     model_changes += 1;
-                                    rosout!(node, LogLevel::Info, "robot model changed ({}): applied from the next sample on (the last one applied to the old model was stamped {} ns)", topics::ROBOT_DESCRIPTION, last_input_log_ns);
+                                    rosout!(node, LogLevel::Info, "robot model changed ({description_topic}): applied from the next sample on (the last one applied to the old model was stamped {} ns)", st.last_input_log_ns);
                                 }
                             }
                             Err(reason) => {
-                                rosout!(node, LogLevel::Error, "{} rejected, {}: {reason}", topics::ROBOT_DESCRIPTION, if model_text.is_some() { "the old model stays" } else { "no model" });
+                                rosout!(node, LogLevel::Error, "{description_topic} rejected, {}: {reason}", if st.model_text.is_some() { "the old model stays" } else { "no model" });
                                 model_rejection = Some(reason);
                             }
                         }
@@ -880,27 +828,29 @@ pub async fn run(
                 }
             }
             _ = diagnostics_timer.tick() => {
+                let mut guard = lock(&state);
+                let st = &mut *guard;
                 let elapsed = last_report.elapsed().as_secs_f64();
-                let rate = if elapsed > 0.0 { (received - received_at_last_report) as f64 / elapsed } else { 0.0 };
-                received_at_last_report = received;
+                let rate = if elapsed > 0.0 { (st.received - received_at_last_report) as f64 / elapsed } else { 0.0 };
+                received_at_last_report = st.received;
                 last_report = Instant::now();
-                let (p50, p99) = timing.percentiles_us();
+                let (p50, p99) = st.timing.percentiles_us();
                 let mut status = Vec::with_capacity(2);
-                if let Some(c) = core.as_ref() {
+                if let Some(c) = st.core.as_ref() {
                     status.push(c.diagnostic_status());
                 }
                 let mut values = vec![
                     kv("input_topic", &input_topic_name),
                     kv("input_rate_hz", format!("{rate:.1}")),
-                    kv("received", received),
-                    kv("rejected", rejected),
+                    kv("received", st.received),
+                    kv("rejected", st.rejected),
                     kv("processing_p50_us", format!("{p50:.1}")),
                     kv("processing_p99_us", format!("{p99:.1}")),
-                    kv("published", outputs.count),
-                    kv("publish_errors", outputs.errors),
-                    kv("model", if core.is_none() { "pending".to_owned() } else if model_text.is_some() { "loaded".to_owned() } else { "spline-only".to_owned() }),
+                    kv("published", st.outputs.count),
+                    kv("publish_errors", st.outputs.errors),
+                    kv("model", if st.core.is_none() { "pending".to_owned() } else if st.model_text.is_some() { "loaded".to_owned() } else { "spline-only".to_owned() }),
                 ];
-                if let Some((source, _)) = &model_text {
+                if let Some((source, _)) = &st.model_text {
                     values.push(kv("model_source", source));
                 }
                 values.push(kv("model_changes", model_changes));
@@ -908,7 +858,7 @@ pub async fn run(
                     values.push(kv("model_rejected", reason));
                 }
                 let mut recording_failure = None;
-                match &recorder {
+                match &st.recorder {
                     Some(rec) => {
                         let s = rec.stats();
                         values.push(kv("recording", rec.path().display()));
@@ -925,14 +875,14 @@ pub async fn run(
                     }
                     None => values.push(kv("recording", "off")),
                 }
-                let state = if received == 0 { "waiting for samples" } else { "running" };
+                let state_text = if st.received == 0 { "waiting for samples" } else { "running" };
                 status.push(DiagnosticStatus {
                     // ERROR while the recording is stopped by an error (the outputs still flow).
                     level: if recording_failure.is_some() { 2 } else { 0 },
                     name: format!("hodyn: node {}", resolver.node_fqn()),
                     message: match &recording_failure {
-                        Some(failure) => format!("{state}; recording stopped: {failure}"),
-                        None => state.into(),
+                        Some(failure) => format!("{state_text}; recording stopped: {failure}"),
+                        None => state_text.into(),
                     },
                     hardware_id: String::new(),
                     values,
@@ -943,14 +893,14 @@ pub async fn run(
                     status,
                 };
                 // Wall-clock status: published, not recorded (replays cannot reproduce it).
-                outputs.publish(&Published::Diagnostics(array), false);
-                if let Some(live) = &live {
+                st.outputs.publish(&Published::Diagnostics(array), false);
+                if let Some(live) = &st.live {
                     if let Ok(mut l) = live.lock() {
                         l.input_rate_hz = rate;
                         l.processing_p50_us = p50;
                         l.processing_p99_us = p99;
-                        l.spline_only = core.as_ref().map(|_| model_text.is_none());
-                        if let Some(rec) = &recorder {
+                        l.spline_only = st.core.as_ref().map(|_| st.model_text.is_none());
+                        if let Some(rec) = &st.recorder {
                             l.recorded = rec.stats().written.load(std::sync::atomic::Ordering::Relaxed);
                         }
                     }
@@ -959,26 +909,22 @@ pub async fn run(
         }
     }
 
-    // Finish: pending outputs, then the file.
-    if let Some(c) = core.as_mut() {
-        out.clear();
-        c.finish(&mut out);
-        let keep = recorder.is_some();
-        for p in out.drain(..) {
-            if let (Some(cdr), Some(rec)) = (outputs.publish(&p, keep), &recorder) {
-                rec.record_cdr(&outputs.names[p.kind()], cdr, last_input_log_ns);
-            }
+    // Stop the input path first (it may be in the middle of a sample), then finish: pending
+    // outputs, then the file.
+    input_handle.stop().await;
+    while let Ok(message) = from_input.try_recv() {
+        match message {
+            FromInput::Log(level, text) => rosout!(node, level, "{text}"),
+            FromInput::Failed(e) => input_error = input_error.or(Some(e)),
         }
     }
-    let recording = match recorder {
-        Some(rec) => Some(rec.finish()?),
-        None => None,
-    };
-    let (p50, p99) = timing.percentiles_us();
-    // Dropping the node tells its spinner to stop (calling stop_spinner as well would make the
+    if let Some(e) = input_error {
+        return Err(e);
+    }
+    let summary = finish(&mut lock(&state))?;
+    drop(state); // Dropping the node tells its spinner to stop (calling stop_spinner as well would make the
     // drop's second stop signal fail with an error log).
     drop((
-        input_stream,
         evaluate_stream,
         get_segments_stream,
         reset_stream,
@@ -992,42 +938,402 @@ pub async fn run(
     ));
     drop(node);
     let _ = tokio::time::timeout(Duration::from_millis(500), spinner_task).await;
+    Ok(summary)
+}
+
+/// After the input path stopped: the core's pending outputs, then the recording's file.
+fn finish(st: &mut Processing) -> Result<RunSummary, NodeError> {
+    if let Some(c) = st.core.as_mut() {
+        st.out.clear();
+        c.finish(&mut st.out);
+        let keep = st.recorder.is_some();
+        for p in st.out.drain(..) {
+            if let (Some(cdr), Some(rec)) = (st.outputs.publish(&p, keep), &st.recorder) {
+                rec.record_cdr(&st.outputs.names[p.kind()], cdr, st.last_input_log_ns);
+            }
+        }
+    }
+    let recording = match st.recorder.take() {
+        Some(rec) => Some(rec.finish()?),
+        None => None,
+    };
+    let (p50, p99) = st.timing.percentiles_us();
     Ok(RunSummary {
-        received,
-        rejected,
-        published: outputs.count,
-        publish_errors: outputs.errors,
+        received: st.received,
+        rejected: st.rejected,
+        published: st.outputs.count,
+        publish_errors: st.outputs.errors,
         recording,
         processing_p50_us: p50,
         processing_p99_us: p99,
-        stages: stages.summary(),
+        stages: st.stages.summary(),
     })
 }
 
-/// Builds the core from (source, URDF text) or none (spline-only).
-type BuildCore<'a> =
-    dyn Fn(Option<&(String, String)>, &HodynConfig) -> Result<Box<dyn Core>, NodeError> + 'a;
+/// Locks the node's processing state; a panic elsewhere while it was held does not stop the
+/// node (the state is plain data, consistent between samples).
+fn lock(state: &Mutex<Processing>) -> std::sync::MutexGuard<'_, Processing> {
+    state
+        .lock()
+        .unwrap_or_else(std::sync::PoisonError::into_inner)
+}
 
-/// A robot description from the topic: builds the core if there is none yet, else replaces the
-/// running core's model (from its next sample on). Err = the reason it was refused; the core and
-/// its model are then unchanged.
-fn apply_description(
-    urdf: &str,
-    config: &HodynConfig,
-    core: &mut Option<Box<dyn Core>>,
-    build_core: &BuildCore<'_>,
-) -> Result<(), String> {
-    match core {
-        None => {
-            let text = (topics::ROBOT_DESCRIPTION.to_owned(), urdf.to_owned());
-            *core = Some(build_core(Some(&text), config).map_err(|e| e.to_string())?);
+/// What the input path tells the node's task.
+enum FromInput {
+    /// A line for `/rosout` (rejections, the spline-only notice).
+    Log(LogLevel, String),
+    /// The input path stopped on an error; the node stops with it.
+    Failed(NodeError),
+}
+
+/// Everything a sample touches, shared by the input path (one sample at a time) and the node's
+/// task (services, parameters, model changes, diagnostics) under one lock: a service call or
+/// a new model lands between two samples, never inside one.
+struct Processing {
+    core: Option<Box<dyn Core>>,
+    /// The configuration a core is built from (`input.max_gap` may change before it exists).
+    config: HodynConfig,
+    /// (source, URDF text) of the model in use, if any.
+    model_text: Option<(String, String)>,
+    factory: CoreFactory,
+    outputs: Outputs,
+    recorder: Option<Recorder>,
+    /// Scratch space of the per-sample path.
+    out: Vec<Published>,
+    to_record: Vec<(usize, Vec<u8>)>,
+    timing: TimingRing,
+    stages: Stages,
+    received: u64,
+    rejected: u64,
+    /// The last input's header stamp (its log time in the recording).
+    last_input_log_ns: u64,
+    said_spline_only: bool,
+    live: Option<Arc<Mutex<LiveStatus>>>,
+    input_topic_name: String,
+    to_node: tokio::sync::mpsc::UnboundedSender<FromInput>,
+}
+
+impl Processing {
+    fn log(&self, level: LogLevel, text: String) {
+        // The node's task is gone only while shutting down; the line is then not needed.
+        let _ = self.to_node.send(FromInput::Log(level, text));
+    }
+
+    fn build_core(&self, text: Option<&(String, String)>) -> Result<Box<dyn Core>, NodeError> {
+        let model = match text {
+            Some((source, urdf)) => Some(
+                model_from_urdf(urdf, &self.config)
+                    .map_err(|e| NodeError::Model(format!("{source}: {e}")))?,
+            ),
+            None => None,
+        };
+        (self.factory)(&self.config, model).map_err(NodeError::Core)
+    }
+
+    /// Builds the core on first use (spline-only when no model has arrived by then).
+    fn ensure_core(&mut self) -> Result<(), NodeError> {
+        if self.core.is_none() {
+            if self.model_text.is_none() && !self.said_spline_only {
+                self.said_spline_only = true;
+                self.log(
+                    LogLevel::Info,
+                    "no robot model (robot_description_file, robot_description or the \
+                     robot_description topic): spline-only, no torques or energies"
+                        .into(),
+                );
+            }
+            self.core = Some(self.build_core(self.model_text.as_ref())?);
         }
-        Some(core) => {
-            let model = model_from_urdf(urdf, config)?;
-            core.set_model(model)?;
+        Ok(())
+    }
+
+    /// A robot description from the topic: builds the core if there is none yet, else
+    /// replaces the running core's model (from its next sample on). Err = the reason it was
+    /// refused; the core and its model are then unchanged.
+    fn apply_description(&mut self, topic: &str, urdf: &str) -> Result<(), String> {
+        match &mut self.core {
+            None => {
+                let text = (topic.to_owned(), urdf.to_owned());
+                self.core = Some(self.build_core(Some(&text)).map_err(|e| e.to_string())?);
+            }
+            Some(core) => {
+                let model = model_from_urdf(urdf, &self.config)?;
+                core.set_model(model)?;
+            }
+        }
+        Ok(())
+    }
+
+    fn count_rejection(&mut self, reason: &str) {
+        self.rejected += 1;
+        if self.rejected <= 5 || self.rejected.is_power_of_two() {
+            let text = format!(
+                "{}: sample rejected ({} so far): {reason}",
+                self.input_topic_name, self.rejected
+            );
+            self.log(LogLevel::Warn, text);
         }
     }
-    Ok(())
+
+    /// An input sample that could not be decoded (truncated, wrong encapsulation): counted
+    /// as malformed_cdr and warned like any rejection (rate-limited).
+    fn handle_undecodable(&mut self, error: &str) {
+        self.received += 1;
+        if let Some(c) = self.core.as_mut() {
+            c.reject_malformed(error);
+        }
+        self.count_rejection(&format!("undecodable: {error}"));
+    }
+
+    /// One input sample: the core, its outputs published, then recording and bookkeeping.
+    fn handle_sample(
+        &mut self,
+        msg: &JointAccelerations,
+        info: &ros2_client::MessageInfo,
+        started: Instant,
+        started_wall_ns: i64,
+    ) -> Result<(), NodeError> {
+        self.received += 1;
+        self.ensure_core()?;
+        let Some(c) = self.core.as_mut() else {
+            return Ok(());
+        };
+        // The input's log time in the recording: its header stamp (time from stamps only, so
+        // a recording is reproducible).
+        self.last_input_log_ns = msg.header.stamp.as_nanos().max(0) as u64;
+        self.out.clear();
+        let processed = c.process(msg, &mut self.out);
+        let processed_at = Instant::now();
+        if let Some(live) = &self.live {
+            update_live_outputs(live, &self.out);
+        }
+        // Publish first; recording and bookkeeping wait until the outputs are on their way.
+        let keep = self.recorder.is_some();
+        for p in self.out.drain(..) {
+            if let Some(cdr) = self.outputs.publish(&p, keep) {
+                self.to_record.push((p.kind(), cdr));
+            }
+        }
+        let published_at = Instant::now();
+        if let Some(rec) = &self.recorder {
+            rec.record(&self.input_topic_name, msg, self.last_input_log_ns);
+            for (kind, cdr) in self.to_record.drain(..) {
+                rec.record_cdr(&self.outputs.names[kind], cdr, self.last_input_log_ns);
+            }
+        }
+        let ns = |from: Instant, to: Instant| to.saturating_duration_since(from).as_nanos() as u64;
+        if let (Some(source), Some(stored)) = (info.source_timestamp(), info.received_timestamp()) {
+            let (source, stored) = (source.to_nanos(), stored.to_nanos());
+            self.stages.rings[0].push(stored.saturating_sub(source).max(0) as u64);
+            self.stages.rings[1].push(started_wall_ns.saturating_sub(stored).max(0) as u64);
+        }
+        self.stages.rings[2].push(ns(started, processed_at));
+        self.stages.rings[3].push(ns(processed_at, published_at));
+        self.timing.push(ns(started, processed_at));
+        if let Err(reason) = processed {
+            self.count_rejection(&reason);
+        }
+        if let Some(live) = &self.live {
+            if let Ok(mut l) = live.lock() {
+                l.received = self.received;
+                l.rejected = self.rejected;
+                l.latest_latency_us = Some(started.elapsed().as_secs_f64() * 1e6);
+            }
+        }
+        Ok(())
+    }
+}
+
+/// How the input samples reach the processing (`HODYN_INPUT_PATH`, for benchmarks/latency.rs
+/// to compare them side by side; the default is `thread`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum InputPath {
+    /// An OS thread that blocks on the DDS reader (mio) and processes and publishes there.
+    Thread,
+    /// A tokio task on the node's runtime, woken by the reader's async stream.
+    Task,
+}
+
+impl InputPath {
+    pub const ENV: &'static str = "HODYN_INPUT_PATH";
+
+    pub fn from_env() -> Self {
+        match std::env::var(Self::ENV).as_deref().map(str::trim) {
+            Ok("task") => Self::Task,
+            _ => Self::Thread,
+        }
+    }
+
+    fn describe(self) -> &'static str {
+        match self {
+            Self::Thread => "input thread",
+            Self::Task => "input task",
+        }
+    }
+}
+
+/// The running input path; [`stop`](Self::stop) ends it after the sample in hand.
+enum InputHandle {
+    Thread {
+        stop: Arc<AtomicBool>,
+        waker: mio1::Waker,
+        thread: std::thread::JoinHandle<()>,
+    },
+    Task {
+        stop: tokio::sync::oneshot::Sender<()>,
+        task: tokio::task::JoinHandle<()>,
+    },
+}
+
+const INPUT_TOKEN: mio1::Token = mio1::Token(0);
+const STOP_TOKEN: mio1::Token = mio1::Token(1);
+
+impl InputHandle {
+    fn start(
+        path: InputPath,
+        input: Subscription<JointAccelerations>,
+        state: Arc<Mutex<Processing>>,
+        to_node: tokio::sync::mpsc::UnboundedSender<FromInput>,
+    ) -> Result<Self, NodeError> {
+        match path {
+            InputPath::Thread => Self::start_thread(input, state, to_node),
+            InputPath::Task => {
+                let (stop, stopped) = tokio::sync::oneshot::channel();
+                let task = tokio::spawn(input_task(input, state, to_node, stopped));
+                Ok(Self::Task { stop, task })
+            }
+        }
+    }
+
+    fn start_thread(
+        mut input: Subscription<JointAccelerations>,
+        state: Arc<Mutex<Processing>>,
+        to_node: tokio::sync::mpsc::UnboundedSender<FromInput>,
+    ) -> Result<Self, NodeError> {
+        let failed = |what: &str| {
+            let what = what.to_owned();
+            move |e: std::io::Error| NodeError::Create {
+                what,
+                message: e.to_string(),
+            }
+        };
+        let mut poll = mio1::Poll::new().map_err(failed("the input thread's poll"))?;
+        poll.registry()
+            .register(&mut input, INPUT_TOKEN, mio1::Interest::READABLE)
+            .map_err(failed("the input reader's registration"))?;
+        let waker = mio1::Waker::new(poll.registry(), STOP_TOKEN)
+            .map_err(failed("the input thread's waker"))?;
+        let stop = Arc::new(AtomicBool::new(false));
+        let stop_flag = Arc::clone(&stop);
+        let thread = std::thread::Builder::new()
+            .name("hodyn-input".into())
+            .spawn(move || {
+                if let Err(e) = input_thread(&mut input, &mut poll, &state, &stop_flag) {
+                    let _ = to_node.send(FromInput::Failed(e));
+                }
+            })
+            .map_err(failed("the input thread"))?;
+        Ok(Self::Thread {
+            stop,
+            waker,
+            thread,
+        })
+    }
+
+    async fn stop(self) {
+        match self {
+            Self::Thread {
+                stop,
+                waker,
+                thread,
+            } => {
+                stop.store(true, AtomicOrdering::Release);
+                // If the wake fails the thread still sees the flag after its next sample.
+                let _ = waker.wake();
+                // Never blocks for longer than one sample (the thread does no async work).
+                let _ = thread.join();
+            }
+            Self::Task { stop, task } => {
+                let _ = stop.send(());
+                // Awaited, so no sample is handled after the finish below.
+                let _ = task.await;
+            }
+        }
+    }
+}
+
+/// The input thread: takes every sample there is, then blocks until the reader (or the stop
+/// waker) signals. Processing and publishing happen here, so a sample never waits for the
+/// async runtime to schedule a task.
+fn input_thread(
+    input: &mut Subscription<JointAccelerations>,
+    poll: &mut mio1::Poll,
+    state: &Mutex<Processing>,
+    stop: &AtomicBool,
+) -> Result<(), NodeError> {
+    let mut events = mio1::Events::with_capacity(4);
+    loop {
+        // `take` drains the reader's notification before it looks, so a sample that arrives
+        // after an empty take wakes the poll below.
+        loop {
+            if stop.load(AtomicOrdering::Acquire) {
+                return Ok(());
+            }
+            match input.take() {
+                Ok(Some((msg, info))) => {
+                    let started = Instant::now();
+                    let started_wall_ns = wall_clock_ns();
+                    lock(state).handle_sample(&msg, &info, started, started_wall_ns)?;
+                }
+                Ok(None) => break,
+                Err(e) => lock(state).handle_undecodable(&format!("{e:?}")),
+            }
+        }
+        match poll.poll(&mut events, None) {
+            Ok(()) => {}
+            Err(e) if e.kind() == std::io::ErrorKind::Interrupted => {}
+            Err(e) => {
+                return Err(NodeError::Create {
+                    what: "the input thread's poll (waiting for samples)".into(),
+                    message: e.to_string(),
+                });
+            }
+        }
+    }
+}
+
+/// The input path as a tokio task (the design before the input thread, kept for comparison).
+async fn input_task(
+    input: Subscription<JointAccelerations>,
+    state: Arc<Mutex<Processing>>,
+    to_node: tokio::sync::mpsc::UnboundedSender<FromInput>,
+    mut stopped: tokio::sync::oneshot::Receiver<()>,
+) {
+    let mut stream = Box::pin(input.async_stream());
+    loop {
+        tokio::select! {
+            biased;
+            _ = &mut stopped => return,
+            sample = stream.next() => {
+                let result = match sample {
+                    None => return,
+                    Some(Ok((msg, info))) => {
+                        let started = Instant::now();
+                        let started_wall_ns = wall_clock_ns();
+                        lock(&state).handle_sample(&msg, &info, started, started_wall_ns)
+                    }
+                    Some(Err(e)) => {
+                        lock(&state).handle_undecodable(&format!("{e:?}"));
+                        Ok(())
+                    }
+                };
+                if let Err(e) = result {
+                    let _ = to_node.send(FromInput::Failed(e));
+                    return;
+                }
+            }
+        }
+    }
 }
 
 /// Applies an accepted parameter change to the node, the configuration of a core not built

@@ -13,7 +13,7 @@ recording read afterwards by hodyn (`hodyn recover`) and by the independent Pyth
 - The input publisher's participant goes away and a new one comes back after a gap > input.max_gap:
   the gap rule restarts the fit (diagnostics count it), and the outputs after the return equal a
   fresh fit of the returned samples started from the carried q, q' (`hodyn replay`).
-- /robot_description changing while running: applied from the next sample (efforts and energies
+- robot_description (in the node's namespace) changing while running: applied from the next sample (efforts and energies
   from then on equal a replay with the new model, before it with the old one); a description whose
   joints do not match is rejected with a reason naming them and the old model stays.
 
@@ -601,11 +601,12 @@ def test_robot_description_change_applies_at_the_next_sample_or_is_rejected(hody
     split_change, split_reject = 20, 35
     try:
         peer = Peer(ns, "desc_peer")
-        description = peer.node.create_publisher(String, "/robot_description", qos(1, latched=True))
+        # Relative to the node: robot_state_publisher in the same namespace publishes here.
+        description = peer.node.create_publisher(String, f"{ns}/robot_description", qos(1, latched=True))
         description.publish(String(data=FANUC_URDF.read_text()))
         pub = Publisher(f"{ns}/joint_accelerations", "desc_driver")
         assert wait_for(lambda: pub.matched() and description.get_subscription_count() >= 1, 15.0, [pub.executor, peer.executor])
-        assert wait_for(lambda: "robot model from /robot_description" in node.log(), 10.0, [peer.executor]), node.log()
+        assert wait_for(lambda: f"robot model from {ns}/robot_description" in node.log(), 10.0, [peer.executor]), node.log()
         peer.wait_matched(node)
 
         def send(part):

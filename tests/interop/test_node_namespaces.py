@@ -1,7 +1,8 @@
 """Two `hodyn serve` nodes in two namespaces on one domain do not cross-talk: each computes from
-its own input only. Node A takes its robot model from a latched (transient local) robot
-description topic, as robot_state_publisher serves it; node B has none and runs spline-only
-(said once in its log). ~/reset answers on each node separately."""
+its own input only. Node A takes its robot model from its latched (transient local) relative
+robot description topic, /robot_a/robot_description, as robot_state_publisher in /robot_a
+serves it (no remap); node B in /robot_b does not see it and runs spline-only (said once in
+its log). ~/reset answers on each node separately."""
 
 from __future__ import annotations
 
@@ -80,11 +81,8 @@ def test_two_namespaces_no_cross_talk(hodyn_bin, rclpy_contexts, tmp_path):
 
         nodes["/robot_a"] = NodeProcess(
             hodyn_bin,
-            node_args(
-                "/robot_a",
-                {"input.qos": "reliable"},
-                ["-r", "/robot_description:=/robot_a/robot_description"],
-            ),
+            # No remap: the node's relative robot_description resolves to /robot_a/robot_description.
+            node_args("/robot_a", {"input.qos": "reliable"}),
             tmp_path / "a.log",
             node_env(),
         )

@@ -137,7 +137,19 @@ pub fn remove_node_binary_copy() {
 /// `hodyn serve` in namespace `ns` with reliable input and the 7-joint arm; records to
 /// `record` if given.
 pub fn spawn_node(dds: &DdsEnvironment, ns: &str, record: Option<&Path>) -> Child {
+    spawn_node_with_env(dds, ns, record, &[])
+}
+
+/// As [`spawn_node`], with extra environment variables (e.g. `HODYN_INPUT_PATH=task`).
+#[allow(dead_code)]
+pub fn spawn_node_with_env(
+    dds: &DdsEnvironment,
+    ns: &str,
+    record: Option<&Path>,
+    env: &[(&str, &str)],
+) -> Child {
     let mut cmd = Command::new(node_binary());
+    cmd.envs(env.iter().copied());
     cmd.args(["serve", "--ros-args", "-r", &format!("__ns:={ns}")])
         .args([
             "-p",
