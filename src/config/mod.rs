@@ -145,7 +145,7 @@ pub const PARAMETERS: &[ParameterSpec] = &[
     ParameterSpec {
         name: "input.qos",
         default: || ParameterValue::String("sensor_data".into()),
-        description: "sensor_data (best effort, keep last 5) | reliable (keep last 1000, for loss-free links)",
+        description: "sensor_data (best effort, keep last 5) | reliable (keep last 3000 = 0.3 s at 10 kHz, for loss-free links)",
         read_only: true,
     },
     ParameterSpec {

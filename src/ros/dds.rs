@@ -119,6 +119,16 @@ pub fn reliable_qos() -> QosProfile {
         .history(History::KeepLast { depth: 10 })
 }
 
+/// The reader history of `input.qos: reliable`: 3000 samples, 0.3 s at 10 kHz (3 s at 1 kHz).
+/// A keep-last reliable reader still overwrites its oldest unread samples when the node stalls
+/// for longer than the history lasts (depth 1000 = 0.1 s at 10 kHz lost 238 of 600 000 in a
+/// 60 s run while receive/wake p99 reached 2–3 ms). The depth costs memory all the time:
+/// RustDDS keeps that many samples in the topic cache even once taken, ~470 B each for the
+/// 7-joint sample (measured with tests/ros_load.rs: depth 10 000 lost nothing but raised the
+/// steady RSS from 28 to 33 MB, over the 30 MB goal). KEEP_ALL is no alternative: RustDDS then
+/// bounds the cache by the resource limits (default 64 samples), not by the history.
+pub const RELIABLE_INPUT_DEPTH: usize = 3000;
+
 /// rclcpp's SensorDataQoS: best effort, volatile, keep last 5.
 pub fn sensor_data_qos() -> QosProfile {
     QosProfile::subscription_default()

@@ -418,10 +418,10 @@ pub async fn run(
     let reliable = dds::reliable_qos();
     let input_qos = match config.input_qos {
         InputQos::SensorData => dds::sensor_data_qos(),
-        // A deeper reader history than the outputs' 10: with keep-last, a reliable reader still
-        // drops the oldest samples when the node falls behind for a moment (measured at 10 kHz:
-        // ~5 % lost with depth 10 on a loaded machine).
-        InputQos::Reliable => reliable.clone().history(History::KeepLast { depth: 1000 }),
+        // A deeper reader history than the outputs' 10 (see RELIABLE_INPUT_DEPTH).
+        InputQos::Reliable => reliable.clone().history(History::KeepLast {
+            depth: dds::RELIABLE_INPUT_DEPTH,
+        }),
     };
 
     // Topics.
