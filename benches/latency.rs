@@ -156,11 +156,13 @@ async fn bench() {
     let relay_out = subscription::<JointAccelerations>(&mut b, "/relay/out");
 
     let node = spawn_node(&dds, "/bench", None);
+    // The second node's input path (HODYN_BENCH_COMPARE: `task`, the default, or `spin`).
+    let compare = std::env::var("HODYN_BENCH_COMPARE").unwrap_or_else(|_| "task".into());
     let node_task = spawn_node_with_env(
         &dds,
         "/bench_task",
         None,
-        &[(hodyn::ros::node::InputPath::ENV, "task")],
+        &[(hodyn::ros::node::InputPath::ENV, &compare)],
     );
     let (_cs, mut s) = peer(&dds, "bench_sensor");
     let input = publisher::<JointAccelerations>(&mut s, "/bench/joint_accelerations", 100);
@@ -320,7 +322,7 @@ async fn bench() {
     println!(
         "{}",
         row(
-            "… same through a node with the tokio input task (first output)",
+            &format!("… same through a node with input path `{compare}` (first output)"),
             &task_first,
             total - 1
         )
@@ -328,7 +330,7 @@ async fn bench() {
     println!(
         "{}",
         row(
-            "… same through a node with the tokio input task (last estimate)",
+            &format!("… same through a node with input path `{compare}` (last estimate)"),
             &task_states,
             total - 1
         )
@@ -355,15 +357,15 @@ async fn bench() {
     println!("node: {}", report.stages);
     let (t50, t99) = (quantile(&task_states, 0.5), quantile(&task_states, 0.99));
     println!(
-        "estimated_joint_states, input thread vs tokio input task: p50 {:.2}× ({:+.0} µs), \
+        "estimated_joint_states, input thread vs input path `{compare}`: p50 {:.2}× ({:+.0} µs), \
          p99 {:.2}× ({:+.0} µs)",
         n50 / t50,
         n50 - t50,
         n99 / t99,
         n99 - t99
     );
-    println!("node (input task): {}", report_task.summary);
-    println!("node (input task): {}", report_task.stages);
+    println!("node (input path `{compare}`): {}", report_task.summary);
+    println!("node (input path `{compare}`): {}", report_task.stages);
     if let Ok(load) = std::fs::read_to_string("/proc/loadavg") {
         println!("load average at the end: {}", load.trim());
     }

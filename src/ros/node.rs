@@ -1152,6 +1152,9 @@ pub enum InputPath {
     Thread,
     /// A tokio task on the node's runtime, woken by the reader's async stream.
     Task,
+    /// The input thread, polling the reader without ever blocking (yielding between empty
+    /// takes): burns a core; only to measure what the thread wake-up itself costs.
+    Spin,
 }
 
 impl InputPath {
@@ -1160,6 +1163,7 @@ impl InputPath {
     pub fn from_env() -> Self {
         match std::env::var(Self::ENV).as_deref().map(str::trim) {
             Ok("task") => Self::Task,
+            Ok("spin") => Self::Spin,
             _ => Self::Thread,
         }
     }
@@ -1168,6 +1172,7 @@ impl InputPath {
         match self {
             Self::Thread => "input thread",
             Self::Task => "input task",
+            Self::Spin => "spinning input thread (measurement only)",
         }
     }
 }
@@ -1196,7 +1201,8 @@ impl InputHandle {
         to_node: tokio::sync::mpsc::UnboundedSender<FromInput>,
     ) -> Result<Self, NodeError> {
         match path {
-            InputPath::Thread => Self::start_thread(input, state, to_node),
+            InputPath::Thread => Self::start_thread(input, state, to_node, false),
+            InputPath::Spin => Self::start_thread(input, state, to_node, true),
             InputPath::Task => {
                 let (stop, stopped) = tokio::sync::oneshot::channel();
                 let task = tokio::spawn(input_task(input, state, to_node, stopped));
@@ -1209,6 +1215,7 @@ impl InputHandle {
         mut input: Subscription<JointAccelerations>,
         state: Arc<Mutex<Processing>>,
         to_node: tokio::sync::mpsc::UnboundedSender<FromInput>,
+        spin: bool,
     ) -> Result<Self, NodeError> {
         let failed = |what: &str| {
             let what = what.to_owned();
@@ -1228,7 +1235,7 @@ impl InputHandle {
         let thread = std::thread::Builder::new()
             .name("hodyn-input".into())
             .spawn(move || {
-                if let Err(e) = input_thread(&mut input, &mut poll, &state, &stop_flag) {
+                if let Err(e) = input_thread(&mut input, &mut poll, &state, &stop_flag, spin) {
                     let _ = to_node.send(FromInput::Failed(e));
                 }
             })
@@ -1270,6 +1277,7 @@ fn input_thread(
     poll: &mut mio1::Poll,
     state: &Mutex<Processing>,
     stop: &AtomicBool,
+    spin: bool,
 ) -> Result<(), NodeError> {
     let mut events = mio1::Events::with_capacity(4);
     loop {
@@ -1285,6 +1293,7 @@ fn input_thread(
                     let started_wall_ns = wall_clock_ns();
                     lock(state).handle_sample(&msg, &info, started, started_wall_ns)?;
                 }
+                Ok(None) if spin => std::thread::yield_now(),
                 Ok(None) => break,
                 Err(e) => lock(state).handle_undecodable(&format!("{e:?}")),
             }
