@@ -176,9 +176,10 @@ pub struct StageSummary {
 }
 
 /// Per-sample stage times (ns) of the input path, for the closing summary and benchmarks.
-/// `dds_receive`: the publisher's source timestamp → RustDDS stored the sample (wall clock,
-/// both on this machine); `wake`: stored → this task handles it; `process`: the core;
-/// `publish`: every output handed to DDS.
+/// `dds_receive`: the publisher's source timestamp → RustDDS's event loop takes up the DATA
+/// message (its receive timestamp; wall clock, both on this machine); `wake`: → the input path
+/// has the sample (the cache insert, the reader's notification, the thread wake-up, `take`);
+/// `process`: the core; `publish`: every output handed to DDS.
 struct Stages {
     rings: [TimingRing; 4],
 }
