@@ -342,6 +342,25 @@ mod tests {
     }
 
     #[test]
+    fn robot_description_follows_the_namespace_and_remaps() {
+        use crate::ros::node::topics::ROBOT_DESCRIPTION;
+        // As robot_state_publisher in the same namespace publishes it: no cross-talk between
+        // two namespaced robots.
+        let arm1 = NameResolver::new("/arm1", "hodyn", &[]);
+        let arm2 = NameResolver::new("/arm2", "hodyn", &[]);
+        assert_eq!(arm1.resolve(ROBOT_DESCRIPTION), "/arm1/robot_description");
+        assert_eq!(arm2.resolve(ROBOT_DESCRIPTION), "/arm2/robot_description");
+        let root = NameResolver::new("/", "hodyn", &[]);
+        assert_eq!(root.resolve(ROBOT_DESCRIPTION), "/robot_description");
+        let remapped = NameResolver::new(
+            "/arm1",
+            "hodyn",
+            &[("robot_description".to_owned(), "/shared/urdf".to_owned())],
+        );
+        assert_eq!(remapped.resolve(ROBOT_DESCRIPTION), "/shared/urdf");
+    }
+
+    #[test]
     fn environment_is_checked() {
         let env = |pairs: &'static [(&'static str, &'static str)]| {
             move |name: &str| {

@@ -671,7 +671,9 @@ pub async fn run(
     // Robot descriptions applied after the first (on the topic) and the last one refused.
     let mut model_changes: u64 = 0;
     let mut model_rejection: Option<String> = None;
-    let mut input_error: Option<NodeError> = None;
+    // An error that stops the node (from the input path or a core that cannot be built); the
+    // input path is stopped before it is returned.
+    let mut fatal: Option<NodeError> = None;
 
     async fn next_opt<S: futures::Stream + Unpin>(s: &mut Option<S>) -> Option<S::Item> {
         match s {
@@ -689,7 +691,7 @@ pub async fn run(
             message = from_input.recv() => match message {
                 Some(FromInput::Log(level, text)) => rosout!(node, level, "{text}"),
                 Some(FromInput::Failed(e)) => {
-                    input_error = Some(e);
+                    fatal = Some(e);
                     break;
                 }
                 None => break,
@@ -698,8 +700,13 @@ pub async fn run(
                 if let Some(Ok((id, req))) = req {
                     let resp = {
                         let mut st = lock(&state);
-                        st.ensure_core()?;
-                        st.core.as_ref().map(|c| c.evaluate(&req))
+                        match st.ensure_core() {
+                            Ok(()) => st.core.as_ref().map(|c| c.evaluate(&req)),
+                            Err(e) => {
+                                fatal = Some(e);
+                                break;
+                            }
+                        }
                     };
                     if let Some(resp) = resp {
                         if let Err(e) = evaluate.send_response(id, resp) {
@@ -712,8 +719,13 @@ pub async fn run(
                 if let Some(Ok((id, req))) = req {
                     let resp = {
                         let mut st = lock(&state);
-                        st.ensure_core()?;
-                        st.core.as_ref().map(|c| c.get_segments(&req))
+                        match st.ensure_core() {
+                            Ok(()) => st.core.as_ref().map(|c| c.get_segments(&req)),
+                            Err(e) => {
+                                fatal = Some(e);
+                                break;
+                            }
+                        }
                     };
                     if let Some(resp) = resp {
                         if let Err(e) = get_segments.send_response(id, resp) {
@@ -726,8 +738,13 @@ pub async fn run(
                 if let Some(Ok((id, req))) = req {
                     let resp = {
                         let mut st = lock(&state);
-                        st.ensure_core()?;
-                        st.core.as_mut().map(|c| c.reset(&req))
+                        match st.ensure_core() {
+                            Ok(()) => st.core.as_mut().map(|c| c.reset(&req)),
+                            Err(e) => {
+                                fatal = Some(e);
+                                break;
+                            }
+                        }
                     };
                     if let Some(resp) = resp {
                         rosout!(node, LogLevel::Info, "~/reset: {}", if resp.success { "done" } else { resp.message.as_str() });
@@ -916,10 +933,10 @@ pub async fn run(
     while let Ok(message) = from_input.try_recv() {
         match message {
             FromInput::Log(level, text) => rosout!(node, level, "{text}"),
-            FromInput::Failed(e) => input_error = input_error.or(Some(e)),
+            FromInput::Failed(e) => fatal = fatal.or(Some(e)),
         }
     }
-    if let Some(e) = input_error {
+    if let Some(e) = fatal {
         return Err(e);
     }
     let summary = finish(&mut lock(&state))?;
