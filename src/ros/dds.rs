@@ -136,7 +136,7 @@ pub fn sensor_data_qos() -> QosProfile {
         .history(History::KeepLast { depth: 5 })
 }
 
-/// Latched topics such as `/robot_description`: reliable, transient local, keep last 1.
+/// Latched topics such as `robot_description`: reliable, transient local, keep last 1.
 pub fn latched_qos() -> QosProfile {
     QosProfile::publisher_default()
         .reliability(Reliability::Reliable {
