@@ -2,6 +2,7 @@
 //! services over ros2-client.
 
 pub mod dds;
+pub mod input;
 pub mod node;
 pub mod params;
 pub mod pipeline_core;

@@ -13,19 +13,18 @@
 use std::future::Future;
 use std::path::PathBuf;
 use std::pin::Pin;
-use std::sync::atomic::{AtomicBool, Ordering as AtomicOrdering};
 use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
 
 use futures::StreamExt;
 use ros2_client::qos::History;
 use ros2_client::{
-    Node, NodeOptions, Publisher, ServiceMapping, ServiceTypeName, Subscription, log::LogLevel,
-    rosout,
+    Node, NodeOptions, Publisher, ServiceMapping, ServiceTypeName, log::LogLevel, rosout,
 };
-use rustdds::mio1;
 
 use super::dds::{self, DdsEnvironment, NameResolver};
+use super::input::InputHandle;
+pub use super::input::InputPath;
 use super::params::{Change, ParameterSet};
 use super::recorder::{Recorder, RecordingSummary};
 use super::ros_args::RosArgs;
@@ -210,7 +209,7 @@ impl Stages {
 }
 
 /// Wall clock, ns since the Unix epoch (RustDDS's timestamps are on this clock).
-fn wall_clock_ns() -> i64 {
+pub(super) fn wall_clock_ns() -> i64 {
     std::time::SystemTime::now()
         .duration_since(std::time::UNIX_EPOCH)
         .map(|d| d.as_nanos() as i64)
@@ -990,14 +989,14 @@ fn finish(st: &mut Processing) -> Result<RunSummary, NodeError> {
 
 /// Locks the node's processing state; a panic elsewhere while it was held does not stop the
 /// node (the state is plain data, consistent between samples).
-fn lock(state: &Mutex<Processing>) -> std::sync::MutexGuard<'_, Processing> {
+pub(super) fn lock(state: &Mutex<Processing>) -> std::sync::MutexGuard<'_, Processing> {
     state
         .lock()
         .unwrap_or_else(std::sync::PoisonError::into_inner)
 }
 
 /// What the input path tells the node's task.
-enum FromInput {
+pub(super) enum FromInput {
     /// A line for `/rosout` (rejections, the spline-only notice).
     Log(LogLevel, String),
     /// The input path stopped on an error; the node stops with it.
@@ -1007,7 +1006,7 @@ enum FromInput {
 /// Everything a sample touches, shared by the input path (one sample at a time) and the node's
 /// task (services, parameters, model changes, diagnostics) under one lock: a service call or
 /// a new model lands between two samples, never inside one.
-struct Processing {
+pub(super) struct Processing {
     core: Option<Box<dyn Core>>,
     /// The configuration a core is built from (`input.max_gap` may change before it exists).
     config: HodynConfig,
@@ -1095,7 +1094,7 @@ impl Processing {
 
     /// An input sample that could not be decoded (truncated, wrong encapsulation): counted
     /// as malformed_cdr and warned like any rejection (rate-limited).
-    fn handle_undecodable(&mut self, error: &str) {
+    pub(super) fn handle_undecodable(&mut self, error: &str) {
         self.received += 1;
         if let Some(c) = self.core.as_mut() {
             c.reject_malformed(error);
@@ -1104,7 +1103,7 @@ impl Processing {
     }
 
     /// One input sample: the core, its outputs published, then recording and bookkeeping.
-    fn handle_sample(
+    pub(super) fn handle_sample(
         &mut self,
         msg: &JointAccelerations,
         info: &ros2_client::MessageInfo,
@@ -1159,207 +1158,6 @@ impl Processing {
             }
         }
         Ok(())
-    }
-}
-
-/// How the input samples reach the processing (`HODYN_INPUT_PATH`, for benchmarks/latency.rs
-/// to compare them side by side; the default is `thread`).
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum InputPath {
-    /// An OS thread that blocks on the DDS reader (mio) and processes and publishes there.
-    Thread,
-    /// A tokio task on the node's runtime, woken by the reader's async stream.
-    Task,
-    /// The input thread, polling the reader without ever blocking (yielding between empty
-    /// takes): burns a core; only to measure what the thread wake-up itself costs.
-    Spin,
-}
-
-impl InputPath {
-    pub const ENV: &'static str = "HODYN_INPUT_PATH";
-
-    pub fn from_env() -> Self {
-        match std::env::var(Self::ENV).as_deref().map(str::trim) {
-            Ok("task") => Self::Task,
-            Ok("spin") => Self::Spin,
-            _ => Self::Thread,
-        }
-    }
-
-    fn describe(self) -> &'static str {
-        match self {
-            Self::Thread => "input thread",
-            Self::Task => "input task",
-            Self::Spin => "spinning input thread (measurement only)",
-        }
-    }
-}
-
-/// The running input path; [`stop`](Self::stop) ends it after the sample in hand.
-enum InputHandle {
-    Thread {
-        stop: Arc<AtomicBool>,
-        waker: mio1::Waker,
-        thread: std::thread::JoinHandle<()>,
-    },
-    Task {
-        stop: tokio::sync::oneshot::Sender<()>,
-        task: tokio::task::JoinHandle<()>,
-    },
-}
-
-const INPUT_TOKEN: mio1::Token = mio1::Token(0);
-const STOP_TOKEN: mio1::Token = mio1::Token(1);
-
-impl InputHandle {
-    fn start(
-        path: InputPath,
-        input: Subscription<JointAccelerations>,
-        state: Arc<Mutex<Processing>>,
-        to_node: tokio::sync::mpsc::UnboundedSender<FromInput>,
-    ) -> Result<Self, NodeError> {
-        match path {
-            InputPath::Thread => Self::start_thread(input, state, to_node, false),
-            InputPath::Spin => Self::start_thread(input, state, to_node, true),
-            InputPath::Task => {
-                let (stop, stopped) = tokio::sync::oneshot::channel();
-                let task = tokio::spawn(input_task(input, state, to_node, stopped));
-                Ok(Self::Task { stop, task })
-            }
-        }
-    }
-
-    fn start_thread(
-        mut input: Subscription<JointAccelerations>,
-        state: Arc<Mutex<Processing>>,
-        to_node: tokio::sync::mpsc::UnboundedSender<FromInput>,
-        spin: bool,
-    ) -> Result<Self, NodeError> {
-        let failed = |what: &str| {
-            let what = what.to_owned();
-            move |e: std::io::Error| NodeError::Create {
-                what,
-                message: e.to_string(),
-            }
-        };
-        let mut poll = mio1::Poll::new().map_err(failed("the input thread's poll"))?;
-        poll.registry()
-            .register(&mut input, INPUT_TOKEN, mio1::Interest::READABLE)
-            .map_err(failed("the input reader's registration"))?;
-        let waker = mio1::Waker::new(poll.registry(), STOP_TOKEN)
-            .map_err(failed("the input thread's waker"))?;
-        let stop = Arc::new(AtomicBool::new(false));
-        let stop_flag = Arc::clone(&stop);
-        let thread = std::thread::Builder::new()
-            .name("hodyn-input".into())
-            .spawn(move || {
-                if let Err(e) = input_thread(&mut input, &mut poll, &state, &stop_flag, spin) {
-                    let _ = to_node.send(FromInput::Failed(e));
-                }
-            })
-            .map_err(failed("the input thread"))?;
-        Ok(Self::Thread {
-            stop,
-            waker,
-            thread,
-        })
-    }
-
-    async fn stop(self) {
-        match self {
-            Self::Thread {
-                stop,
-                waker,
-                thread,
-            } => {
-                stop.store(true, AtomicOrdering::Release);
-                // If the wake fails the thread still sees the flag after its next sample.
-                let _ = waker.wake();
-                // Never blocks for longer than one sample (the thread does no async work).
-                let _ = thread.join();
-            }
-            Self::Task { stop, task } => {
-                let _ = stop.send(());
-                // Awaited, so no sample is handled after the finish below.
-                let _ = task.await;
-            }
-        }
-    }
-}
-
-/// The input thread: takes every sample there is, then blocks until the reader (or the stop
-/// waker) signals. Processing and publishing happen here, so a sample never waits for the
-/// async runtime to schedule a task.
-fn input_thread(
-    input: &mut Subscription<JointAccelerations>,
-    poll: &mut mio1::Poll,
-    state: &Mutex<Processing>,
-    stop: &AtomicBool,
-    spin: bool,
-) -> Result<(), NodeError> {
-    let mut events = mio1::Events::with_capacity(4);
-    loop {
-        // `take` drains the reader's notification before it looks, so a sample that arrives
-        // after an empty take wakes the poll below.
-        loop {
-            if stop.load(AtomicOrdering::Acquire) {
-                return Ok(());
-            }
-            match input.take() {
-                Ok(Some((msg, info))) => {
-                    let started = Instant::now();
-                    let started_wall_ns = wall_clock_ns();
-                    lock(state).handle_sample(&msg, &info, started, started_wall_ns)?;
-                }
-                Ok(None) if spin => std::thread::yield_now(),
-                Ok(None) => break,
-                Err(e) => lock(state).handle_undecodable(&format!("{e:?}")),
-            }
-        }
-        match poll.poll(&mut events, None) {
-            Ok(()) => {}
-            Err(e) if e.kind() == std::io::ErrorKind::Interrupted => {}
-            Err(e) => {
-                return Err(NodeError::Create {
-                    what: "the input thread's poll (waiting for samples)".into(),
-                    message: e.to_string(),
-                });
-            }
-        }
-    }
-}
-
-/// The input path as a tokio task (the design before the input thread, kept for comparison).
-async fn input_task(
-    input: Subscription<JointAccelerations>,
-    state: Arc<Mutex<Processing>>,
-    to_node: tokio::sync::mpsc::UnboundedSender<FromInput>,
-    mut stopped: tokio::sync::oneshot::Receiver<()>,
-) {
-    let mut stream = Box::pin(input.async_stream());
-    loop {
-        tokio::select! {
-            biased;
-            _ = &mut stopped => return,
-            sample = stream.next() => {
-                let result = match sample {
-                    None => return,
-                    Some(Ok((msg, info))) => {
-                        let started = Instant::now();
-                        let started_wall_ns = wall_clock_ns();
-                        lock(&state).handle_sample(&msg, &info, started, started_wall_ns)
-                    }
-                    Some(Err(e)) => {
-                        lock(&state).handle_undecodable(&format!("{e:?}"));
-                        Ok(())
-                    }
-                };
-                if let Err(e) = result {
-                    let _ = to_node.send(FromInput::Failed(e));
-                    return;
-                }
-            }
-        }
     }
 }
 
