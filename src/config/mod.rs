@@ -149,6 +149,12 @@ pub const PARAMETERS: &[ParameterSpec] = &[
         read_only: true,
     },
     ParameterSpec {
+        name: "input.wait",
+        default: || ParameterValue::String("block".into()),
+        description: "how the input thread waits for samples: block (sleeps until one arrives) | spin (polls without sleeping: ~20-40 us lower latency on an idle machine, costs one whole core; for an isolated core)",
+        read_only: true,
+    },
+    ParameterSpec {
         name: "input.max_gap",
         default: || ParameterValue::Double(0.5),
         description: "a gap between samples longer than this (s) restarts the fit, carrying q and q'",
@@ -206,6 +212,15 @@ pub enum InputQos {
     Reliable,
 }
 
+/// How the live node's input thread waits for the next sample (`input.wait`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum InputWait {
+    /// Sleep in the kernel until the DDS reader signals a sample.
+    Block,
+    /// Poll the reader without sleeping: saves the thread wake-up, burns one core.
+    Spin,
+}
+
 /// The typed parameters. Built only through [`HodynConfig::from_parameters`], which checks them.
 #[derive(Clone, Debug, PartialEq)]
 pub struct HodynConfig {
@@ -224,6 +239,7 @@ pub struct HodynConfig {
     pub initial_position: Vec<f64>,
     pub initial_velocity: Vec<f64>,
     pub input_qos: InputQos,
+    pub input_wait: InputWait,
     pub input_max_gap_s: f64,
     /// Bound on |sample| (rad/s² or m/s²); beyond it a sample is rejected (`out_of_range`).
     pub input_max_abs_acceleration: f64,
@@ -393,6 +409,16 @@ impl HodynConfig {
                 ));
             }
         };
+        let input_wait = match string("input.wait")?.as_str() {
+            "block" => InputWait::Block,
+            "spin" => InputWait::Spin,
+            other => {
+                return Err(ParameterError::new(
+                    "input.wait",
+                    format!("`{other}` is not block or spin"),
+                ));
+            }
+        };
         let initial_position = doubles("initial.position")?;
         let initial_velocity = doubles("initial.velocity")?;
         for (name, values) in [
@@ -442,6 +468,7 @@ impl HodynConfig {
             initial_position,
             initial_velocity,
             input_qos,
+            input_wait,
             input_max_gap_s: positive("input.max_gap", double("input.max_gap")?)?,
             input_max_abs_acceleration: positive(
                 "input.max_abs_acceleration",
@@ -465,6 +492,7 @@ mod tests {
         assert_eq!(c.spline_start, EndKind::Jerk);
         assert_eq!(c.gravity, [0.0, 0.0, -9.81]);
         assert_eq!(c.input_qos, InputQos::SensorData);
+        assert_eq!(c.input_wait, InputWait::Block);
         assert_eq!(c.output_rate_hz, 0.0);
     }
 
@@ -495,6 +523,11 @@ mod tests {
                 "input.qos",
                 ParameterValue::String("best".into()),
                 "sensor_data",
+            ),
+            (
+                "input.wait",
+                ParameterValue::String("busy".into()),
+                "block or spin",
             ),
             ("spline.window", ParameterValue::Double(3.0), "integer"),
             ("no.such", ParameterValue::Bool(true), "unknown"),

@@ -1,8 +1,9 @@
 //! The live node's input path: how a sample gets from the DDS reader to the processing core.
 //! By default an OS thread blocks on the reader (RustDDS readers are mio sources) and processes
 //! and publishes each sample itself, so no async runtime sits between RustDDS's event loop and
-//! the core; the former tokio task (and a measurement-only polling thread) stay selectable
-//! for side-by-side benchmarks (`HODYN_INPUT_PATH`, benches/latency.rs).
+//! the core. `input.wait: spin` makes that thread poll instead of sleeping (lower latency, one
+//! core busy); the former tokio task stays selectable for side-by-side benchmarks
+//! (`HODYN_INPUT_PATH`, benches/latency.rs).
 
 use std::sync::atomic::{AtomicBool, Ordering as AtomicOrdering};
 use std::sync::{Arc, Mutex};
@@ -13,29 +14,37 @@ use ros2_client::Subscription;
 use rustdds::mio1;
 
 use super::node::{FromInput, NodeError, Processing, lock, wall_clock_ns};
+use crate::config::InputWait;
 use crate::msgs::hodyn_msgs::msg::JointAccelerations;
 
-/// How the input samples reach the processing (`HODYN_INPUT_PATH`, for benchmarks/latency.rs
-/// to compare them side by side; the default is `thread`).
+/// How the input samples reach the processing: the `input.wait` parameter picks the thread's
+/// way of waiting; `HODYN_INPUT_PATH` (`thread`, `task`, `spin`) overrides it, for
+/// benches/latency.rs to compare the paths side by side.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum InputPath {
     /// An OS thread that blocks on the DDS reader (mio) and processes and publishes there.
     Thread,
-    /// A tokio task on the node's runtime, woken by the reader's async stream.
+    /// A tokio task on the node's runtime, woken by the reader's async stream (the design
+    /// before the input thread, kept for comparison).
     Task,
     /// The input thread, polling the reader without ever blocking (yielding between empty
-    /// takes): burns a core; only to measure what the thread wake-up itself costs.
+    /// takes): saves the thread wake-up, burns a core (`input.wait: spin`).
     Spin,
 }
 
 impl InputPath {
     pub const ENV: &'static str = "HODYN_INPUT_PATH";
 
-    pub fn from_env() -> Self {
+    /// `HODYN_INPUT_PATH` if set to a known path, else what `input.wait` says.
+    pub fn choose(wait: InputWait) -> Self {
         match std::env::var(Self::ENV).as_deref().map(str::trim) {
             Ok("task") => Self::Task,
             Ok("spin") => Self::Spin,
-            _ => Self::Thread,
+            Ok("thread") => Self::Thread,
+            _ => match wait {
+                InputWait::Block => Self::Thread,
+                InputWait::Spin => Self::Spin,
+            },
         }
     }
 
@@ -43,7 +52,7 @@ impl InputPath {
         match self {
             Self::Thread => "input thread",
             Self::Task => "input task",
-            Self::Spin => "spinning input thread (measurement only)",
+            Self::Spin => "spinning input thread (input.wait: spin)",
         }
     }
 }

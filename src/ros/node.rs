@@ -594,7 +594,7 @@ pub async fn run(
         Some(rec)
     };
     let input_topic_name = resolver.resolve(topics::INPUT);
-    let input_path = InputPath::from_env();
+    let input_path = InputPath::choose(config.input_wait);
 
     rosout!(
         node,

@@ -148,6 +148,18 @@ pub fn spawn_node_with_env(
     record: Option<&Path>,
     env: &[(&str, &str)],
 ) -> Child {
+    spawn_node_with(dds, ns, record, env, &[])
+}
+
+/// As [`spawn_node_with_env`], with extra `-p name:=value` parameters.
+#[allow(dead_code)]
+pub fn spawn_node_with(
+    dds: &DdsEnvironment,
+    ns: &str,
+    record: Option<&Path>,
+    env: &[(&str, &str)],
+    parameters: &[&str],
+) -> Child {
     let mut cmd = Command::new(node_binary());
     cmd.envs(env.iter().copied());
     cmd.args(["serve", "--ros-args", "-r", &format!("__ns:={ns}")])
@@ -164,6 +176,9 @@ pub fn spawn_node_with_env(
         .stderr(Stdio::piped());
     if let Some(path) = record {
         cmd.args(["-p", &format!("record.path:={}", path.display())]);
+    }
+    for parameter in parameters {
+        cmd.args(["-p", parameter]);
     }
     cmd.spawn().expect("hodyn serve starts")
 }

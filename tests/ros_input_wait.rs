@@ -1,0 +1,113 @@
+//! `input.wait: spin` (issue #5's latency knob): the real `hodyn serve` binary with the
+//! parameter set processes every sample exactly like the default and its input thread really
+//! polls. Loopback only, private domain (DESIGN.md §6), bounded: ~5 s.
+//!
+//! What could fail: the parameter not reaching the input path (the thread would sleep: ~0 %
+//! of a core while idle instead of ~100 %), or the spinning path losing or mishandling samples
+//! (every sample must come back as one `estimated_joint_states` — all but the last
+//! `spline.lag_samples`, which are emitted when the fit ends — and none rejected).
+
+mod ros_support;
+
+use std::sync::atomic::AtomicU64;
+use std::time::{Duration, Instant};
+
+use futures::StreamExt;
+use hodyn::msgs::hodyn_msgs::msg::JointAccelerations;
+use hodyn::msgs::sensor_msgs::msg::JointState;
+use ros_support::*;
+
+const SAMPLES: i64 = 300;
+const RATE_HZ: f64 = 1000.0;
+/// A polling thread is runnable all the time; even on a busy 2-core machine it gets far more
+/// than this share of a core, while a blocking thread gets ~0 % with no input.
+const MIN_SPIN_SHARE: f64 = 0.3;
+
+fn input_thread_ticks(pid: u32) -> u64 {
+    thread_ticks(pid)
+        .into_iter()
+        .find(|(name, _)| name == "hodyn-input")
+        .map_or(0, |(_, ticks)| ticks)
+}
+
+#[test]
+fn spinning_input_thread_polls_and_loses_nothing() {
+    let runtime = tokio::runtime::Builder::new_multi_thread()
+        .worker_threads(2)
+        .enable_all()
+        .build()
+        .expect("runtime");
+    runtime.block_on(run());
+    remove_node_binary_copy();
+}
+
+async fn run() {
+    let dds = loopback_env(110);
+    let names = joint_names();
+    let node = spawn_node_with(&dds, "/spin", None, &[], &["input.wait:=spin"]);
+    let pid = node.id();
+    let (_context, mut sensor) = peer(&dds, "spin_sensor");
+    let input = publisher::<JointAccelerations>(&mut sensor, "/spin/joint_accelerations", 1000);
+    let states = subscription::<JointState>(&mut sensor, "/spin/estimated_joint_states");
+    let matched = tokio::time::timeout(Duration::from_secs(20), async {
+        input.wait_for_subscription(&sensor).await;
+        states.wait_for_publisher(&sensor).await;
+    })
+    .await;
+    assert!(matched.is_ok(), "the node did not match within 20 s");
+
+    // While no input arrives, the input thread must be burning CPU (it polls).
+    let ticks0 = input_thread_ticks(pid);
+    let idle_start = Instant::now();
+    tokio::time::sleep(Duration::from_secs(1)).await;
+    let share =
+        (input_thread_ticks(pid) - ticks0) as f64 / 100.0 / idle_start.elapsed().as_secs_f64();
+    assert!(
+        share >= MIN_SPIN_SHARE,
+        "input.wait:=spin, but the idle input thread used only {:.0} % of a core",
+        share * 100.0
+    );
+
+    let sent: Vec<AtomicU64> = (0..SAMPLES).map(|_| AtomicU64::new(0)).collect();
+    let pacing = Pacing {
+        rate_hz: RATE_HZ,
+        period_ns: (1e9 / RATE_HZ) as i64,
+        base: Instant::now(),
+    };
+    // Outputs are emitted once `spline.lag_samples` newer samples exist (README "Replay and
+    // sample bags", output timing): the last ones only when the fit ends.
+    let lag = hodyn::config::HodynConfig::default().spline_lag_samples as i64;
+    let expected = SAMPLES - lag;
+    let receiving = tokio::spawn(async move {
+        let mut stream = Box::pin(states.async_stream());
+        let mut received = 0;
+        while received < expected {
+            match tokio::time::timeout(Duration::from_secs(5), stream.next()).await {
+                Ok(Some(Ok(_))) => received += 1,
+                _ => break,
+            }
+        }
+        received
+    });
+    let failures =
+        tokio::task::block_in_place(|| publish_paced(&input, 0, SAMPLES, pacing, &names, &sent));
+    let received = receiving.await.expect("receiver task");
+    let report = stop_node(node);
+    assert_eq!(failures, 0, "publish failures");
+    assert_eq!(
+        received, expected,
+        "estimated_joint_states received for {SAMPLES} samples (lag {lag})"
+    );
+    assert_eq!(
+        report.received(),
+        Some(SAMPLES as u64),
+        "{}",
+        report.summary
+    );
+    assert!(
+        report.summary.contains(" 0 rejected"),
+        "nothing rejected: {}",
+        report.summary
+    );
+    assert!(report.exited_cleanly, "node exit: {}", report.summary);
+}
