@@ -31,8 +31,8 @@ use hodyn::msgs::sensor_msgs::msg::JointState;
 use ros_support::*;
 use ros2_client::Subscription;
 
-/// One discovery wait of the bench's endpoints.
-type Wait<'a> = std::pin::Pin<Box<dyn std::future::Future<Output = ()> + Send + 'a>>;
+/// Whether one endpoint of the bench has been matched.
+type Matched<'a> = Box<dyn Fn() -> bool + 'a>;
 
 const PERIOD_NS: i64 = 1_000_000;
 const PER_ROUND: i64 = 1000;
@@ -174,39 +174,56 @@ async fn bench() {
     let derivatives_t =
         subscription::<JointHigherDerivatives>(&mut s, "/bench_task/joint_higher_derivatives");
     let discovery = Instant::now() + Duration::from_secs(20);
-    let waits: [(&str, Wait<'_>); 9] = [
+    // Match counts from the spinners' tables, polled: ros2-client 0.12.1's wait_for_subscription /
+    // wait_for_publisher futures, created here and awaited one after another, could miss their
+    // match for good (their wake-up channel holds 8 events and drops the rest; tests/ros_discovery.rs).
+    let matched: [(&str, Matched<'_>); 9] = [
         (
             "raw_bench subscriber",
-            Box::pin(raw_pub.wait_for_subscription(&a)),
+            Box::new(|| raw_pub.get_subscription_count(&a) > 0),
         ),
-        ("relay input", Box::pin(relay_in.wait_for_subscription(&a))),
-        ("relay output", Box::pin(relay_out.wait_for_publisher(&b))),
-        ("/bench input", Box::pin(input.wait_for_subscription(&s))),
-        ("/bench states", Box::pin(states.wait_for_publisher(&s))),
+        (
+            "relay input",
+            Box::new(|| relay_in.get_subscription_count(&a) > 0),
+        ),
+        (
+            "relay output",
+            Box::new(|| relay_out.get_publisher_count(&b) > 0),
+        ),
+        (
+            "/bench input",
+            Box::new(|| input.get_subscription_count(&s) > 0),
+        ),
+        (
+            "/bench states",
+            Box::new(|| states.get_publisher_count(&s) > 0),
+        ),
         (
             "/bench derivatives",
-            Box::pin(derivatives.wait_for_publisher(&s)),
+            Box::new(|| derivatives.get_publisher_count(&s) > 0),
         ),
         (
             "/bench_task input",
-            Box::pin(input_t.wait_for_subscription(&s)),
+            Box::new(|| input_t.get_subscription_count(&s) > 0),
         ),
         (
             "/bench_task states",
-            Box::pin(states_t.wait_for_publisher(&s)),
+            Box::new(|| states_t.get_publisher_count(&s) > 0),
         ),
         (
             "/bench_task derivatives",
-            Box::pin(derivatives_t.wait_for_publisher(&s)),
+            Box::new(|| derivatives_t.get_publisher_count(&s) > 0),
         ),
     ];
-    for (what, wait) in waits {
-        let matched = tokio::time::timeout_at(discovery.into(), wait).await;
-        if matched.is_err() {
-            let _ = relay_process.kill();
-            let _ = stop_node(node);
-            let _ = stop_node(node_task);
-            panic!("discovery did not complete within 20 s: {what} not matched");
+    for (what, is_matched) in matched {
+        while !is_matched() {
+            if Instant::now() >= discovery {
+                let _ = relay_process.kill();
+                let _ = stop_node(node);
+                let _ = stop_node(node_task);
+                panic!("discovery did not complete within 20 s: {what} not matched");
+            }
+            tokio::time::sleep(Duration::from_millis(10)).await;
         }
     }
     tokio::time::sleep(Duration::from_millis(500)).await;
