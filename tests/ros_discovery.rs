@@ -39,7 +39,11 @@ async fn wait_matched(deadline: Instant, matched: impl Fn() -> bool) -> bool {
 }
 
 fn log_from_env() {
-    // RUST_LOG (e.g. `rustdds=warn`, `ros2_client=debug`) to see what discovery does; off by default.
+    // RUST_LOG (e.g. `rustdds=warn`, `ros2_client=debug`) to see what discovery does; off by
+    // default (ros2-client logs an error for every match count asked before the first match).
+    if std::env::var_os("RUST_LOG").is_none() {
+        return;
+    }
     let _ = tracing_subscriber::fmt()
         .with_env_filter(tracing_subscriber::EnvFilter::from_default_env())
         .with_writer(std::io::stderr)
