@@ -25,19 +25,6 @@ use ros_support::*;
 /// Generous for loopback discovery (typically < 0.1 s here), well under the 60 s test bound.
 const DISCOVERY_BOUND: Duration = Duration::from_secs(20);
 
-/// Polls `matched` every 10 ms until it holds or `deadline` passes; true if it held.
-async fn wait_matched(deadline: Instant, matched: impl Fn() -> bool) -> bool {
-    loop {
-        if matched() {
-            return true;
-        }
-        if Instant::now() >= deadline {
-            return false;
-        }
-        tokio::time::sleep(Duration::from_millis(10)).await;
-    }
-}
-
 fn log_from_env() {
     // RUST_LOG (e.g. `rustdds=warn`, `ros2_client=debug`) to see what discovery does; off by
     // default (ros2-client logs an error for every match count asked before the first match).

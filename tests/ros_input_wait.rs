@@ -49,12 +49,14 @@ async fn run() {
     let (_context, mut sensor) = peer(&dds, "spin_sensor");
     let input = publisher::<JointAccelerations>(&mut sensor, "/spin/joint_accelerations", 1000);
     let states = subscription::<JointState>(&mut sensor, "/spin/estimated_joint_states");
-    let matched = tokio::time::timeout(Duration::from_secs(20), async {
-        input.wait_for_subscription(&sensor).await;
-        states.wait_for_publisher(&sensor).await;
-    })
-    .await;
-    assert!(matched.is_ok(), "the node did not match within 20 s");
+    // Polled match counts, not ros2-client's wait futures (tests/ros_discovery.rs).
+    let deadline = Instant::now() + Duration::from_secs(20);
+    assert!(
+        wait_matched(deadline, || input.get_subscription_count(&sensor) > 0
+            && states.get_publisher_count(&sensor) > 0)
+        .await,
+        "the node did not match within 20 s"
+    );
 
     // While no input arrives, the input thread must be burning CPU (it polls).
     let ticks0 = input_thread_ticks(pid);

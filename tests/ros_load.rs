@@ -81,13 +81,11 @@ async fn run(seconds: f64) {
     // 1 s of history: nothing is replaced before the node acknowledged it.
     let input = publisher::<JointAccelerations>(&mut sensor, "/load/joint_accelerations", 10_000);
     let diagnostics = subscription::<DiagnosticArray>(&mut sensor, "/diagnostics");
-    let matched = tokio::time::timeout(
-        Duration::from_secs(20),
-        input.wait_for_subscription(&sensor),
-    )
-    .await;
+    // A polled match count, not ros2-client's wait future (it can lose its wake-up:
+    // tests/ros_discovery.rs).
+    let deadline = Instant::now() + Duration::from_secs(20);
     assert!(
-        matched.is_ok(),
+        wait_matched(deadline, || input.get_subscription_count(&sensor) > 0).await,
         "the node's input did not match within 20 s"
     );
     tokio::time::sleep(Duration::from_millis(500)).await;

@@ -3,9 +3,13 @@
 //! services and the recording, with a stand-in core whose outputs are a known function of the
 //! input. The real pipeline is tested through rclpy in tests/interop/.
 
+mod ros_support;
+
 use std::pin::Pin;
 use std::sync::{Arc, Mutex};
-use std::time::Duration;
+use std::time::{Duration, Instant};
+
+use ros_support::wait_matched;
 
 use futures::StreamExt;
 use hodyn::bag::BagReader;
@@ -217,15 +221,17 @@ async fn topics_services_parameters_and_recording() {
         .expect("subscription");
 
     // Wait until the node's subscription and publisher are matched, then send 20 samples.
-    tokio::time::timeout(
-        Duration::from_secs(15),
-        publisher.wait_for_subscription(&peer),
-    )
-    .await
-    .expect("node subscribes to /robot1/joint_accelerations");
-    tokio::time::timeout(Duration::from_secs(15), outputs.wait_for_publisher(&peer))
-        .await
-        .expect("node publishes /robot1/joint_higher_derivatives");
+    // Polled match counts, not ros2-client's wait futures (they can lose their wake-up:
+    // tests/ros_discovery.rs).
+    let deadline = Instant::now() + Duration::from_secs(15);
+    assert!(
+        wait_matched(deadline, || publisher.get_subscription_count(&peer) > 0).await,
+        "node subscribes to /robot1/joint_accelerations"
+    );
+    assert!(
+        wait_matched(deadline, || outputs.get_publisher_count(&peer) > 0).await,
+        "node publishes /robot1/joint_higher_derivatives"
+    );
     let sample = |i: i64| JointAccelerations {
         header: Header {
             stamp: Time::from_nanos(1_000_000_000 + i * 10_000_000),

@@ -1,4 +1,4 @@
-//! Shared by the live-node load test (tests/ros_load.rs) and the latency bench
+//! Shared by the live-node tests (tests/ros_*.rs) and the latency bench
 //! (benches/latency.rs): ros2-client peers on loopback only in a private domain (DESIGN.md §6),
 //! the real `hodyn serve` binary as a child process, paced publishing and /proc readings.
 #![allow(dead_code)]
@@ -365,4 +365,18 @@ pub fn quantile(sorted: &[f64], q: f64) -> f64 {
         return f64::NAN;
     }
     sorted[((sorted.len() - 1) as f64 * q).round() as usize]
+}
+
+/// Polls `matched` every 10 ms until it holds or `deadline` passes; true if it held.
+#[allow(dead_code)]
+pub async fn wait_matched(deadline: Instant, matched: impl Fn() -> bool) -> bool {
+    loop {
+        if matched() {
+            return true;
+        }
+        if Instant::now() >= deadline {
+            return false;
+        }
+        tokio::time::sleep(Duration::from_millis(10)).await;
+    }
 }
