@@ -461,7 +461,11 @@ def test_an_empty_payload_does_not_stop_the_input(hodyn_bin, rclpy_contexts, tmp
                 20.0,
                 [executor],
             ), node.log()[-2000:]
-            time.sleep(0.5)
+            # Our side sees the match first; a best-effort sample sent before the node's reader
+            # has matched this writer is dropped by DDS (no repair), which would count as lost
+            # here although hodyn never saw it. Give the node's side time to match (seen once
+            # under CI load: 0 of 59 with 0.5 s, the reliable cases unaffected).
+            time.sleep(2.0 if qos_name == "sensor_data" else 0.5)
             clean = clean_stream()[:GAP_AT]
             for i, sample in enumerate(clean):
                 if i == 10:
