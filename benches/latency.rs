@@ -7,7 +7,8 @@
 //! A third path is the node's shape without its work: a relay process that republishes each
 //! sample (two DDS hops, like sample → node → output), so the node's own cost is the
 //! difference to it. Two nodes run: the default input thread (`/bench`) and, for comparison,
-//! the former design's tokio input task (`/bench_task`, `HODYN_INPUT_PATH=task`).
+//! the former design's tokio input task (`/bench_task`, `HODYN_INPUT_PATH=task`), or another
+//! variant: `HODYN_BENCH_COMPARE=spin|thread`, `HODYN_BENCH_COMPARE_PARAMS="cpu_affinity:=[1]"`.
 //! The paths alternate in 1 s rounds (raw, relay, node, node task, raw, …) so all see
 //! the same machine load. Each sample's send instant is stored before it is published; a publishing
 //! thread paces the stream (sleep, then spin the last 150 µs), receivers are tokio tasks.
@@ -156,13 +157,24 @@ async fn bench() {
     let relay_out = subscription::<JointAccelerations>(&mut b, "/relay/out");
 
     let node = spawn_node(&dds, "/bench", None);
-    // The second node's input path (HODYN_BENCH_COMPARE: `task`, the default, or `spin`).
-    let compare = std::env::var("HODYN_BENCH_COMPARE").unwrap_or_else(|_| "task".into());
-    let node_task = spawn_node_with_env(
+    // The second node: its input path (HODYN_BENCH_COMPARE: `task`, the default, `spin` or
+    // `thread`) and extra parameters (HODYN_BENCH_COMPARE_PARAMS, e.g. "cpu_affinity:=[1]").
+    let compare_path = std::env::var("HODYN_BENCH_COMPARE").unwrap_or_else(|_| "task".into());
+    let compare_params: Vec<String> = std::env::var("HODYN_BENCH_COMPARE_PARAMS")
+        .map(|v| v.split_whitespace().map(String::from).collect())
+        .unwrap_or_default();
+    let compare = if compare_params.is_empty() {
+        format!("input path `{compare_path}`")
+    } else {
+        format!("input path `{compare_path}`, {}", compare_params.join(" "))
+    };
+    let compare_params: Vec<&str> = compare_params.iter().map(String::as_str).collect();
+    let node_task = spawn_node_with(
         &dds,
         "/bench_task",
         None,
-        &[(hodyn::ros::node::InputPath::ENV, &compare)],
+        &[(hodyn::ros::node::InputPath::ENV, &compare_path)],
+        &compare_params,
     );
     let (_cs, mut s) = peer(&dds, "bench_sensor");
     let input = publisher::<JointAccelerations>(&mut s, "/bench/joint_accelerations", 100);
@@ -339,7 +351,7 @@ async fn bench() {
     println!(
         "{}",
         row(
-            &format!("… same through a node with input path `{compare}` (first output)"),
+            &format!("… same through a node with {compare} (first output)"),
             &task_first,
             total - 1
         )
@@ -347,7 +359,7 @@ async fn bench() {
     println!(
         "{}",
         row(
-            &format!("… same through a node with input path `{compare}` (last estimate)"),
+            &format!("… same through a node with {compare} (last estimate)"),
             &task_states,
             total - 1
         )
@@ -374,15 +386,15 @@ async fn bench() {
     println!("node: {}", report.stages);
     let (t50, t99) = (quantile(&task_states, 0.5), quantile(&task_states, 0.99));
     println!(
-        "estimated_joint_states, input thread vs input path `{compare}`: p50 {:.2}× ({:+.0} µs), \
+        "estimated_joint_states, input thread vs {compare}: p50 {:.2}× ({:+.0} µs), \
          p99 {:.2}× ({:+.0} µs)",
         n50 / t50,
         n50 - t50,
         n99 / t99,
         n99 - t99
     );
-    println!("node (input path `{compare}`): {}", report_task.summary);
-    println!("node (input path `{compare}`): {}", report_task.stages);
+    println!("node ({compare}): {}", report_task.summary);
+    println!("node ({compare}): {}", report_task.stages);
     if let Ok(load) = std::fs::read_to_string("/proc/loadavg") {
         println!("load average at the end: {}", load.trim());
     }

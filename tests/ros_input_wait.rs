@@ -9,10 +9,8 @@
 
 mod ros_support;
 
-use std::sync::atomic::AtomicU64;
 use std::time::{Duration, Instant};
 
-use futures::StreamExt;
 use hodyn::msgs::hodyn_msgs::msg::JointAccelerations;
 use hodyn::msgs::sensor_msgs::msg::JointState;
 use ros_support::*;
@@ -70,35 +68,12 @@ async fn run() {
         share * 100.0
     );
 
-    let sent: Vec<AtomicU64> = (0..SAMPLES).map(|_| AtomicU64::new(0)).collect();
-    let pacing = Pacing {
-        rate_hz: RATE_HZ,
-        period_ns: (1e9 / RATE_HZ) as i64,
-        base: Instant::now(),
-    };
-    // Outputs are emitted once `spline.lag_samples` newer samples exist (README "Replay and
-    // sample bags", output timing): the last ones only when the fit ends.
-    let lag = hodyn::config::HodynConfig::default().spline_lag_samples as i64;
-    let expected = SAMPLES - lag;
-    let receiving = tokio::spawn(async move {
-        let mut stream = Box::pin(states.async_stream());
-        let mut received = 0;
-        while received < expected {
-            match tokio::time::timeout(Duration::from_secs(5), stream.next()).await {
-                Ok(Some(Ok(_))) => received += 1,
-                _ => break,
-            }
-        }
-        received
-    });
-    let failures =
-        tokio::task::block_in_place(|| publish_paced(&input, 0, SAMPLES, pacing, &names, &sent));
-    let received = receiving.await.expect("receiver task");
+    let count = stream_and_count_states(&input, states, &names, SAMPLES, RATE_HZ).await;
     let report = stop_node(node);
-    assert_eq!(failures, 0, "publish failures");
+    assert_eq!(count.failures, 0, "publish failures");
     assert_eq!(
-        received, expected,
-        "estimated_joint_states received for {SAMPLES} samples (lag {lag})"
+        count.received, count.expected,
+        "estimated_joint_states received for {SAMPLES} samples"
     );
     assert_eq!(
         report.received(),

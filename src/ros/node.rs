@@ -22,6 +22,7 @@ use ros2_client::{
     Node, NodeOptions, Publisher, ServiceMapping, ServiceTypeName, log::LogLevel, rosout,
 };
 
+use super::affinity;
 use super::dds::{self, DdsEnvironment, NameResolver};
 use super::input::InputHandle;
 pub use super::input::InputPath;
@@ -109,6 +110,8 @@ pub enum NodeError {
     Recording(#[from] crate::bag::BagError),
     #[error("creating {what}: {message}")]
     Create { what: String, message: String },
+    #[error(transparent)]
+    Affinity(#[from] affinity::AffinityError),
 }
 
 fn create_err(what: impl Into<String>) -> impl FnOnce(ros2_client::CreateError) -> NodeError {
@@ -392,6 +395,13 @@ pub async fn run(
         parameters.get("use_sim_time"),
         Some(ParameterValue::Bool(true))
     );
+
+    // Before the participant exists, so that its threads inherit the affinity.
+    let cpu_affinity = parameters.cpu_affinity()?;
+    affinity::pin_process_threads(&cpu_affinity)?;
+    if !cpu_affinity.is_empty() {
+        tracing::info!("cpu_affinity: the node's threads run on CPUs {cpu_affinity:?}");
+    }
 
     let context = options.dds.new_context()?;
     let mut node: Node = context

@@ -39,7 +39,17 @@ pub const ADAPTER_PARAMETERS: &[AdapterParameter] = &[
                       RMW_IMPLEMENTATION) | enhanced (rmw_fastrtps) | cyclone (rmw_cyclonedds)",
         read_only: true,
     },
+    AdapterParameter {
+        name: "cpu_affinity",
+        default: || ParameterValue::IntegerArray(Vec::new()),
+        description: "CPUs the node's threads may run on, e.g. [3] (Linux, like taskset); one CPU \
+                      keeps the DDS and input threads' wake-ups on an awake CPU; empty: the OS decides",
+        read_only: true,
+    },
 ];
+
+/// The size of the kernel's CPU set (glibc's `CPU_SETSIZE`).
+const MAX_CPUS: usize = 1024;
 
 /// Whether `name` is a parameter hodyn knows (table or adapter).
 pub fn is_known(name: &str) -> bool {
@@ -128,6 +138,7 @@ impl ParameterSet {
                 });
             }
         }
+        self.cpu_affinity()?;
         match self.get("services.mapping") {
             Some(ParameterValue::String(s))
                 if matches!(s.as_str(), "auto" | "enhanced" | "cyclone") =>
@@ -139,6 +150,30 @@ impl ParameterSet {
                 message: format!("expected auto, enhanced or cyclone, got {other:?}"),
             }),
         }
+    }
+
+    /// `cpu_affinity` as CPU indices (each below the kernel's CPU-set size, 1024).
+    pub fn cpu_affinity(&self) -> Result<Vec<usize>, ParameterError> {
+        let error = |message: String| ParameterError {
+            name: "cpu_affinity".into(),
+            message,
+        };
+        let cpus = match self.get("cpu_affinity") {
+            Some(ParameterValue::IntegerArray(cpus)) => cpus.as_slice(),
+            // One CPU written without brackets, as ros2_control accepts it.
+            Some(ParameterValue::Integer(c)) => std::slice::from_ref(c),
+            // `[]` in a params file has no element type.
+            Some(ParameterValue::StringArray(v)) if v.is_empty() => &[],
+            other => return Err(error(format!("expected a list of CPUs, got {other:?}"))),
+        };
+        cpus.iter()
+            .map(|&c| {
+                usize::try_from(c)
+                    .ok()
+                    .filter(|&c| c < MAX_CPUS)
+                    .ok_or_else(|| error(format!("CPU {c} is not in 0..{MAX_CPUS}")))
+            })
+            .collect()
     }
 
     pub fn get(&self, name: &str) -> Option<&ParameterValue> {
@@ -476,5 +511,30 @@ mod tests {
         });
         assert_eq!(g.values[0].int_value, 2);
         assert!(ParameterSet::new(&[("bogus".into(), ParameterValue::Bool(true))]).is_err());
+    }
+
+    #[test]
+    fn cpu_affinity_accepts_lists_and_one_cpu_and_names_bad_values() {
+        let cpus = |value: ParameterValue| {
+            ParameterSet::new(&[("cpu_affinity".into(), value)]).map(|(set, _)| set.cpu_affinity())
+        };
+        assert_eq!(ParameterSet::new(&[]).unwrap().0.cpu_affinity(), Ok(vec![]));
+        assert_eq!(
+            cpus(ParameterValue::IntegerArray(vec![1, 3])).unwrap(),
+            Ok(vec![1, 3])
+        );
+        assert_eq!(cpus(ParameterValue::Integer(2)).unwrap(), Ok(vec![2]));
+        assert_eq!(
+            cpus(ParameterValue::StringArray(vec![])).unwrap(),
+            Ok(vec![])
+        );
+        for bad in [
+            ParameterValue::IntegerArray(vec![0, -1]),
+            ParameterValue::IntegerArray(vec![1024]),
+            ParameterValue::String("0-1".into()),
+        ] {
+            let err = cpus(bad.clone()).map(|_| ()).unwrap_err();
+            assert_eq!(err.name, "cpu_affinity", "{bad:?}: {err}");
+        }
     }
 }

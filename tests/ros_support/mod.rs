@@ -380,3 +380,54 @@ pub async fn wait_matched(deadline: Instant, matched: impl Fn() -> bool) -> bool
         tokio::time::sleep(Duration::from_millis(10)).await;
     }
 }
+
+/// What [`stream_and_count_states`] saw.
+#[derive(Debug)]
+pub struct StreamCount {
+    /// Publish failures on the sensor side.
+    pub failures: u64,
+    /// `estimated_joint_states` received (each within 5 s of the previous one).
+    pub received: i64,
+    /// What the node owes before its fit ends: one per sample but the last
+    /// `spline.lag_samples` (README "Replay and sample bags", output timing).
+    pub expected: i64,
+}
+
+/// Publishes samples `0..samples` at `rate_hz` (1 ms stamps) and counts the node's
+/// `estimated_joint_states` until all expected ones arrived or 5 s pass without one.
+pub async fn stream_and_count_states(
+    input: &Publisher<JointAccelerations>,
+    states: Subscription<hodyn::msgs::sensor_msgs::msg::JointState>,
+    names: &[String],
+    samples: i64,
+    rate_hz: f64,
+) -> StreamCount {
+    use futures::StreamExt;
+    let lag = hodyn::config::HodynConfig::default().spline_lag_samples as i64;
+    let expected = samples - lag;
+    let receiving = tokio::spawn(async move {
+        let mut stream = Box::pin(states.async_stream());
+        let mut received = 0;
+        while received < expected {
+            match tokio::time::timeout(Duration::from_secs(5), stream.next()).await {
+                Ok(Some(Ok(_))) => received += 1,
+                _ => break,
+            }
+        }
+        received
+    });
+    let sent: Vec<AtomicU64> = (0..samples).map(|_| AtomicU64::new(0)).collect();
+    let pacing = Pacing {
+        rate_hz,
+        period_ns: 1_000_000,
+        base: Instant::now(),
+    };
+    let failures =
+        tokio::task::block_in_place(|| publish_paced(input, 0, samples, pacing, names, &sent));
+    let received = receiving.await.unwrap_or(0);
+    StreamCount {
+        failures,
+        received,
+        expected,
+    }
+}
