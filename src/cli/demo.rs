@@ -179,11 +179,12 @@ pub fn run(args: DemoArgs) -> anyhow::Result<ExitCode> {
             .create_publisher::<JointAccelerations>(&topic, Some(qos))
             .map_err(|e| anyhow::anyhow!("sensor publisher: {e:?}"))?;
         // Start once the node listens (bounded wait), so the run begins with the motion's start.
-        let _ = tokio::time::timeout(
-            Duration::from_secs(5),
-            publisher.wait_for_subscription(&sensor),
-        )
-        .await;
+        // The match count is polled: ros2-client 0.12.1's wait_for_subscription can miss its
+        // wake-up (tests/ros_discovery.rs).
+        let listening_by = Instant::now() + Duration::from_secs(5);
+        while publisher.get_subscription_count(&sensor) == 0 && Instant::now() < listening_by {
+            tokio::time::sleep(Duration::from_millis(10)).await;
+        }
 
         let terminal = std::io::stdout().is_terminal();
         let started = Instant::now();
