@@ -77,7 +77,7 @@ fn format_opt(value: Option<f64>, unit: &str) -> String {
 
 fn status_line(s: &LiveStatus) -> String {
     format!(
-        "in {:>5.1} Hz | jerk {} | snap {} | E1 {} | Q' {} | node latency {:>6.1} µs (p99 {:>6.1})",
+        "in {:>5.1} Hz | jerk {} | snap {} | E1 {} | Q' {} | in node {:>6.1} µs (processing p99 {:>6.1})",
         s.input_rate_hz,
         format_opt(s.latest_jerk, "rad/s³"),
         format_opt(s.latest_snap, "rad/s⁴"),
@@ -179,11 +179,15 @@ pub fn run(args: DemoArgs) -> anyhow::Result<ExitCode> {
             .create_publisher::<JointAccelerations>(&topic, Some(qos))
             .map_err(|e| anyhow::anyhow!("sensor publisher: {e:?}"))?;
         // Start once the node listens (bounded wait), so the run begins with the motion's start.
-        // The match count is polled: ros2-client 0.12.1's wait_for_subscription can miss its
-        // wake-up (tests/ros_discovery.rs).
+        // Each wait is short and made anew: ros2-client 0.12.1's wait_for_subscription can miss
+        // its wake-up (tests/ros_discovery.rs), but it checks the match table when created
+        // (get_subscription_count would log an error per call until the first match).
         let listening_by = Instant::now() + Duration::from_secs(5);
-        while publisher.get_subscription_count(&sensor) == 0 && Instant::now() < listening_by {
-            tokio::time::sleep(Duration::from_millis(10)).await;
+        while Instant::now() < listening_by {
+            let wait = publisher.wait_for_subscription(&sensor);
+            if tokio::time::timeout(Duration::from_millis(50), wait).await.is_ok() {
+                break;
+            }
         }
 
         let terminal = std::io::stdout().is_terminal();
