@@ -1,6 +1,7 @@
 """Helpers of the live-node interop tests (test_node_*.py): start/stop `hodyn serve` as a
 subprocess (always stopped in teardown), the fanuc-rotation samples, service calls with retry,
-and reading MCAP output with an independent reader (mcap + rclpy's deserializer)."""
+warm-up before a measured sequence ("prime until seen", see below), and reading MCAP output with
+an independent reader (mcap + rclpy's deserializer)."""
 
 from __future__ import annotations
 
@@ -94,17 +95,120 @@ def wait_for(predicate, timeout_s: float, executors=(), step_s: float = 0.05) ->
 
 
 def call_with_retry(executor, client, request, attempts: int = 10, per_call_s: float = 1.5):
-    """The first call right after discovery is sometimes lost (DESIGN.md §5): retry."""
+    """The first call right after discovery is sometimes lost (DESIGN.md §5): retry (rclpy)."""
     assert client.wait_for_service(timeout_sec=10.0), f"service {client.srv_name} not discovered"
-    for _ in range(attempts):
-        future = client.call_async(request)
+    pending = []
+
+    def send(_attempt: int) -> None:
+        if pending:
+            client.remove_pending_request(pending.pop())
+        pending.append(client.call_async(request))
+
+    def poll(_attempt: int):
+        executor.spin_once(timeout_sec=0.02)
+        future = pending[-1]
+        return future.result() if future.done() else None
+
+    try:
+        return retry_request(send, poll, attempts, per_call_s, f"{client.srv_name}")
+    finally:
+        if pending and not pending[-1].done():
+            client.remove_pending_request(pending.pop())
+
+
+def retry_request(send, poll, attempts: int = 10, per_call_s: float = 1.5, what: str = "request"):
+    """Any DDS stack's request/reply with the retry of DESIGN.md §5 (the first request right
+    after discovery is sometimes lost): send(attempt) sends request number attempt (0, 1, …);
+    poll(attempt) returns its reply or None (and does the spinning or sleeping). Each attempt
+    waits per_call_s; no answer after `attempts` → AssertionError naming `what`."""
+    for attempt in range(attempts):
+        send(attempt)
         deadline = time.monotonic() + per_call_s
-        while not future.done() and time.monotonic() < deadline:
-            executor.spin_once(timeout_sec=0.02)
-        if future.done() and future.result() is not None:
-            return future.result()
-        client.remove_pending_request(future)
-    raise AssertionError(f"{client.srv_name}: no answer after {attempts} attempts")
+        while time.monotonic() < deadline:
+            reply = poll(attempt)
+            if reply is not None:
+                return reply
+    raise AssertionError(f"{what}: no answer after {attempts} attempts of {per_call_s} s")
+
+
+# --- Prime until seen -----------------------------------------------------------------------
+# A match seen on our side only (rclpy's publisher.get_subscription_count(), count_publishers(),
+# cyclonedds' matched lists) says nothing about the node's side: its reader may not have matched
+# our writer yet (a best-effort sample, or one a keep-last writer already dropped, is then gone
+# for good), and its volatile output writers may not have matched our readers (their first
+# outputs never reach us). The proof that both directions work is an output that arrived: so a
+# test first publishes warm-up samples (all-zero accelerations) until the outputs it watches have
+# each been seen, then its measured sequence. The warm-up lies in an earlier stamp range, more
+# than input.max_gap before the measured one: the node finishes the warm-up fit there and starts
+# the measured one afresh (a gap restart, counted in /diagnostics `gap_restarts`), carrying q, q'
+# of the warm-up fit's last knot, which is the zero initial state again (the fit of all-zero
+# accelerations from rest is zero). Outputs of the warm-up are told apart by their stamps
+# (`measured`); a test that replays the node's recording replays the warm-up too.
+WARMUP_LEAD_NS = 60_000_000_000  # the warm-up starts 60 s of stamp time before the measured start
+WARMUP_PERIOD_NS = 20_000_000  # 50 Hz, well within any max_gap used here
+WARMUP_GAP_NS = 10_000_000_000  # at least this much before the measured start (> input.max_gap)
+
+
+def warmup_stamp_ns(measured_start_ns: int, k: int) -> int:
+    """Stamp of warm-up sample k before a measured sequence starting at measured_start_ns."""
+    stamp_ns = measured_start_ns - WARMUP_LEAD_NS + k * WARMUP_PERIOD_NS
+    assert stamp_ns <= measured_start_ns - WARMUP_GAP_NS, f"warm-up sample {k} too close to the measured stream"
+    return stamp_ns
+
+
+def prime_until_seen(publish, seen, executors=(), timeout_s: float = 30.0, period_s: float = 0.05, status=None) -> int:
+    """Publishes warm-up sample k = 0, 1, … (publish(k)) every period_s of wall time, spinning
+    the executors in between, until seen() — or fails after timeout_s with status() in the
+    message. Returns how many warm-up samples were published (every one of them, when the
+    input is reliable, is processed by the node)."""
+    deadline = time.monotonic() + timeout_s
+    published = 0
+    while time.monotonic() < deadline:
+        if seen():
+            return published
+        publish(published)
+        published += 1
+        spin_for(executors, period_s)
+    if seen():
+        return published
+    detail = status() if status is not None else ""
+    raise AssertionError(
+        f"warm-up: {published} samples over {timeout_s} s and the node's outputs were not seen: {detail}"
+    )
+
+
+def spin_for(executors, seconds: float, step_s: float = 0.01) -> None:
+    """Spins the executors (or sleeps, without any) for `seconds` of wall time."""
+    deadline = time.monotonic() + seconds
+    while True:
+        left = deadline - time.monotonic()
+        if left <= 0:
+            return
+        if not executors:
+            time.sleep(min(step_s, left))
+        for executor in executors:
+            executor.spin_once(timeout_sec=min(step_s, max(left, 0.0)))
+
+
+def header_stamp_ns(msg) -> int:
+    return msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec
+
+
+def measured(messages, start_ns: int) -> list:
+    """The messages stamped at or after start_ns (the warm-up's outputs are stamped before)."""
+    return [m for m in messages if header_stamp_ns(m) >= start_ns]
+
+
+def zero_sample(stamp_ns: int, joints: list[str], frame_id: str = ""):
+    """An rclpy JointAccelerations with all-zero accelerations (a warm-up sample)."""
+    from hodyn_msgs.msg import JointAccelerations
+
+    msg = JointAccelerations()
+    msg.header.stamp.sec, msg.header.stamp.nanosec = divmod(stamp_ns, 1_000_000_000)
+    msg.header.frame_id = frame_id
+    msg.name = list(joints)
+    msg.acceleration = [0.0] * len(joints)
+    return msg
 
 
 def read_mcap(path: Path) -> dict[str, list]:

@@ -3,7 +3,8 @@ nodes (loopback, private domain): the half that complements tests/reliability_re
 
 - Catalogue: two nodes side by side, /clean gets a clean stream (the 2TR robot, 3 joints, a real
   2 s gap), /dirty the same stream with every kind of bad sample in between (and valid samples
-  with their joints in another order), reliable QoS so nothing is lost. Every output message of
+  with their joints in another order), reliable QoS so nothing is lost, both after the same
+  warm-up (node_helpers: prime until seen). Every output message of
   /dirty equals /clean's (field by field, exact); /dirty's /diagnostics count each bad sample by
   reason; its log has a bounded number of warning lines; both nodes stop cleanly (exit 0).
 - Burst: 100 000 samples published as fast as rclpy can (best-effort, the default sensor-data
@@ -16,7 +17,18 @@ from __future__ import annotations
 import math
 import time
 
-from node_helpers import REPO_ROOT, NodeProcess, call_with_retry, node_args, node_env, wait_for
+from node_helpers import (
+    REPO_ROOT,
+    NodeProcess,
+    call_with_retry,
+    measured,
+    node_args,
+    node_env,
+    prime_until_seen,
+    wait_for,
+    warmup_stamp_ns,
+    zero_sample,
+)
 
 TWO_TR_URDF = REPO_ROOT / "robots" / "two_tr.urdf"
 JOINTS = ["q1", "q2", "q3"]
@@ -250,7 +262,14 @@ def test_bad_input_catalogue_over_dds(hodyn_bin, rclpy_contexts, tmp_path):
             )
 
         assert wait_for(matched, 20.0, [executor]), {ns: n.log()[-2000:] for ns, n in nodes.items()}
-        time.sleep(0.5)  # the node's reliable reader matched too
+        # That is our side's match only: warm up both nodes alike until every output topic of
+        # each has delivered (node_helpers: prime until seen), so that no first output is missed.
+        warmup = prime_until_seen(
+            lambda k: [p.publish(zero_sample(warmup_stamp_ns(START_NS, k), JOINTS)) for p in publishers.values()],
+            lambda: all(received[ns][t] for ns in nodes for t in OUTPUT_TOPICS),
+            [executor],
+            status=lambda: {ns: {t: len(v) for t, v in r.items()} for ns, r in received.items()},
+        )
 
         clean = clean_stream()
         dirty, reasons = dirty_stream(clean)
@@ -266,25 +285,33 @@ def test_bad_input_catalogue_over_dds(hodyn_bin, rclpy_contexts, tmp_path):
 
         def all_arrived() -> bool:
             return all(
-                len(received[ns][t]) >= expected for ns in nodes for t in OUTPUT_TOPICS if t != "segments"
-            ) and len(received["/dirty"]["segments"]) >= len(received["/clean"]["segments"]) > 0
+                len(measured(received[ns][t], START_NS)) >= expected
+                for ns in nodes
+                for t in OUTPUT_TOPICS
+                if t != "segments"
+            ) and len(measured(received["/dirty"]["segments"], START_NS)) >= len(
+                measured(received["/clean"]["segments"], START_NS)
+            ) > 0
 
         assert wait_for(all_arrived, 30.0, [executor]), {
-            ns: {t: len(v) for t, v in r.items()} for ns, r in received.items()
+            ns: {t: len(measured(v, START_NS)) for t, v in r.items()} for ns, r in received.items()
         }
-        time.sleep(0.3)
-        executor.spin_once(timeout_sec=0.05)
+        # What is still in flight (a last segments message) lands before comparing.
+        wait_for(lambda: False, 0.3, [executor])
         for topic in OUTPUT_TOPICS:
-            got = [fields(m) for m in received["/dirty"][topic]]
-            want = [fields(m) for m in received["/clean"][topic]]
+            # The warm-up's outputs are left out by stamp (all before START_NS).
+            got = [fields(m) for m in measured(received["/dirty"][topic], START_NS)]
+            want = [fields(m) for m in measured(received["/clean"][topic], START_NS)]
             assert got == want, f"{topic}: /dirty differs from /clean ({len(got)} vs {len(want)} messages)"
         # The real gap: the new fit starts from the old fit's last q, q' (carried).
-        derivs = received["/dirty"]["joint_higher_derivatives"]
+        derivs = measured(received["/dirty"]["joint_higher_derivatives"], START_NS)
         assert stamp_ns(derivs[GAP_AT]) - stamp_ns(derivs[GAP_AT - 1]) > 2_000_000_000
         assert list(derivs[GAP_AT].position) == list(derivs[GAP_AT - 1].position)
         assert list(derivs[GAP_AT].velocity) == list(derivs[GAP_AT - 1].velocity)
 
-        # /diagnostics (the 1 Hz wall-clock report): counted by reason.
+        # /diagnostics (the 1 Hz wall-clock report): counted by reason; every warm-up sample
+        # (reliable) is accepted too.
+        accepted = SAMPLES + warmup
         want_counts = {r: reasons.count(r) for r in set(reasons)}
 
         def counted() -> bool:
@@ -293,9 +320,9 @@ def test_bad_input_catalogue_over_dds(hodyn_bin, rclpy_contexts, tmp_path):
             # /diagnostics writer, so /dirty's final report says nothing about it.
             clean_pipeline, _ = diagnostics.of("/clean/hodyn")
             return (
-                pipeline.get("accepted") == str(SAMPLES)
+                pipeline.get("accepted") == str(accepted)
                 and all(pipeline.get(f"rejected.{r}") == str(n) for r, n in want_counts.items())
-                and clean_pipeline.get("accepted") == str(SAMPLES)
+                and clean_pipeline.get("accepted") == str(accepted)
             )
 
         assert wait_for(counted, 10.0, [executor]), (
@@ -305,10 +332,11 @@ def test_bad_input_catalogue_over_dds(hodyn_bin, rclpy_contexts, tmp_path):
         )
         pipeline, node = diagnostics.of("/dirty/hodyn")
         assert pipeline["rejected"] == str(len(reasons))
-        assert pipeline["gap_restarts"] == "1", "the real gap is said in /diagnostics"
-        assert node["received"] == str(len(dirty)), node
+        # Two gap restarts: warm-up → measured stream, and the stream's real gap.
+        assert pipeline["gap_restarts"] == "2", "the real gap is said in /diagnostics"
+        assert node["received"] == str(len(dirty) + warmup), (node, warmup)
         clean_pipeline, _ = diagnostics.of("/clean/hodyn")
-        assert clean_pipeline["rejected"] == "0" and clean_pipeline["gap_restarts"] == "1"
+        assert clean_pipeline["rejected"] == "0" and clean_pipeline["gap_restarts"] == "2"
 
         # The log: rate-limited warnings (the first 5, then at powers of two), not one per sample.
         for ns, proc in nodes.items():
@@ -317,7 +345,10 @@ def test_bad_input_catalogue_over_dds(hodyn_bin, rclpy_contexts, tmp_path):
         warnings = [line for line in log.splitlines() if "rejected" in line]
         bound = 5 + math.ceil(math.log2(len(reasons))) + 1 + 5 + math.ceil(math.log2(6)) + 1
         assert 5 <= len(warnings) <= bound, (len(warnings), bound, log[-3000:])
-        print(f"catalogue over DDS: {len(dirty)} inputs, {len(reasons)} bad, {len(warnings)} warning lines")
+        print(
+            f"catalogue over DDS: {len(dirty)} inputs after {warmup} warm-up samples, {len(reasons)} bad, "
+            f"{len(warnings)} warning lines"
+        )
     finally:
         codes = {ns: n.stop() for ns, n in nodes.items()}
     assert codes == {"/clean": 0, "/dirty": 0}, codes
@@ -351,7 +382,6 @@ def test_burst_of_100k_samples_best_effort(hodyn_bin, rclpy_contexts, tmp_path):
         )
         publisher = peer.create_publisher(JointAccelerations, f"{ns}/joint_accelerations", qos_profile_sensor_data)
         assert wait_for(lambda: publisher.get_subscription_count() >= 1, 20.0, [executor]), node.log()[-2000:]
-        time.sleep(0.5)
         count = 100_000
         spacing_ns = 1_000_000_000 // count
         # Serialized beforehand so the publishing loop is as fast as rclpy allows.
@@ -359,11 +389,21 @@ def test_burst_of_100k_samples_best_effort(hodyn_bin, rclpy_contexts, tmp_path):
             serialize_message(make_sample(START_NS + i * spacing_ns, JOINTS, acceleration_at(i / count)))
             for i in range(count)
         ]
-        # Warm-up: the node has built its pipeline and reached its steady RSS.
-        for i in range(100):
-            publisher.publish(serialize_message(make_sample(START_NS - (100 - i) * 1_000_000, JOINTS, [0.0] * 3)))
+        # Warm-up (best effort: a sample sent before the node's reader matched this writer is
+        # gone): until the node has demonstrably processed input (derivatives arrive, /diagnostics
+        # counts accepted samples), so it has built its pipeline and reached its steady RSS.
+        warmup = prime_until_seen(
+            lambda k: publisher.publish(zero_sample(warmup_stamp_ns(START_NS, k), JOINTS)),
+            lambda: len(derivs) >= 1 and diagnostics.of(f"{ns}/hodyn")[0].get("accepted") not in (None, "0"),
+            [executor],
+            period_s=0.02,
+            status=lambda: (len(derivs), diagnostics.of(f"{ns}/hodyn"), node.log()[-2000:]),
+        )
+        # At least 100 samples of warm-up in all, as before (steady state, not the first one).
+        for k in range(warmup, max(warmup, 100)):
+            publisher.publish(zero_sample(warmup_stamp_ns(START_NS, k), JOINTS))
             time.sleep(0.002)
-        assert wait_for(lambda: diagnostics.of(f"{ns}/hodyn")[0].get("accepted") not in (None, "0"), 10.0, [executor])
+        warmup = max(warmup, 100)
         rss_before = rss_kb(node.proc.pid)
         started = time.monotonic()
         for payload in payloads:
@@ -385,7 +425,7 @@ def test_burst_of_100k_samples_best_effort(hodyn_bin, rclpy_contexts, tmp_path):
         accepted = int(pipeline["accepted"])
         # Counts what it got: every received sample accepted (valid, increasing stamps), none
         # invented; losses (best effort, keep last 5) visible as received < sent.
-        assert 100 < received <= count + 100, status
+        assert 100 < received <= count + warmup, (status, warmup)
         assert accepted == received and pipeline["rejected"] == "0", (pipeline, status)
         # Bounded memory: if the node kept anything per message, 100 k messages (≥ 140 B in,
         # ≥ 1.3 KB out each) would add ≥ 140 MB. 40 MB covers DDS buffers and allocator noise.
@@ -404,7 +444,7 @@ def test_burst_of_100k_samples_best_effort(hodyn_bin, rclpy_contexts, tmp_path):
         assert wait_for(lambda: len(derivs) > before, 5.0, [executor]), "no output after the burst"
         print(
             f"burst over DDS: {count} sent in {send_s:.2f} s ({count / send_s:.0f}/s), node received {received} "
-            f"({count - received + 100} lost, best effort), RSS {rss_before} → {rss_after} kB (peak {peak} kB)"
+            f"({count + warmup - received} lost, best effort), RSS {rss_before} → {rss_after} kB (peak {peak} kB)"
         )
     finally:
         code = node.stop()
@@ -461,11 +501,18 @@ def test_an_empty_payload_does_not_stop_the_input(hodyn_bin, rclpy_contexts, tmp
                 20.0,
                 [executor],
             ), node.log()[-2000:]
-            # Our side sees the match first; a best-effort sample sent before the node's reader
-            # has matched this writer is dropped by DDS (no repair), which would count as lost
-            # here although hodyn never saw it. Give the node's side time to match (seen once
-            # under CI load: 0 of 59 with 0.5 s, the reliable cases unaffected).
-            time.sleep(2.0 if qos_name == "sensor_data" else 0.5)
+            # That is our side's match only. A sample sent before the node's reader has matched
+            # this writer is dropped by DDS, never seen by hodyn: for good with best effort, and
+            # with the keep-last-5 reliable writer too once 5 newer ones have pushed it out of the
+            # writer's history before the repair (seen once under CI load: 0 of 59 outputs for
+            # sensor_data after a 0.5 s pause). So warm up until the node's outputs arrive
+            # (node_helpers: prime until seen), then send the measured samples.
+            prime_until_seen(
+                lambda k: publisher.publish(zero_sample(warmup_stamp_ns(START_NS, k), JOINTS)),
+                lambda: len(derivs) >= 1,
+                [executor],
+                status=lambda: node.log()[-2000:],
+            )
             clean = clean_stream()[:GAP_AT]
             for i, sample in enumerate(clean):
                 if i == 10:
@@ -473,8 +520,8 @@ def test_an_empty_payload_does_not_stop_the_input(hodyn_bin, rclpy_contexts, tmp
                 publisher.publish(sample)
                 time.sleep(0.002)  # paced: best effort keeps last 5 on the node's side
                 executor.spin_once(timeout_sec=0.001)
-            wait_for(lambda: len(derivs) >= len(clean) - 1, 10.0, [executor])
-            results[case] = len(derivs)
+            wait_for(lambda: len(measured(derivs, START_NS)) >= len(clean) - 1, 10.0, [executor])
+            results[case] = len(measured(derivs, START_NS))
             assert node.proc.poll() is None, node.log()[-3000:]
         finally:
             code = node.stop()
