@@ -1,27 +1,33 @@
 """The live node (`hodyn serve`) against real rclpy (Fast DDS, localhost discovery, this run's
-private domain): an rclpy publisher sends the fanuc-rotation samples, rclpy subscribers receive
-every output topic, and the values equal what `hodyn replay` computes from the node's own
-recording of its input (live equals replay, checked message by message and with --expect); the
-~/evaluate and ~/get_segments answer (first call retried; ~/reset is in test_node_namespaces.py, since it changes what a replay would see), the parameter client lists/gets/sets/describes, and
-the graph API sees the node, its topics and services."""
+private domain): an rclpy publisher sends the fanuc-rotation samples (after a warm-up,
+node_helpers: prime until seen), rclpy subscribers receive every output topic, and the values
+equal what `hodyn replay` computes from the node's own recording of its input (live equals
+replay, checked message by message and with --expect); the ~/evaluate and ~/get_segments answer
+(first call retried; ~/reset is in test_node_namespaces.py, since it changes what a replay would
+see), the parameter client lists/gets/sets/describes, and the graph API sees the node, its topics
+and services."""
 
 from __future__ import annotations
-
-import time
 
 import pytest
 
 from conftest import run_hodyn
 from node_helpers import (
     FANUC_URDF,
+    START_STAMP_NS,
     NodeProcess,
     by_suffix,
     call_with_retry,
     fanuc_samples,
+    header_stamp_ns,
+    measured,
     node_args,
     node_env,
+    prime_until_seen,
     read_mcap,
     wait_for,
+    warmup_stamp_ns,
+    zero_sample,
 )
 
 NS = "/itest"
@@ -104,7 +110,21 @@ def test_topics_services_parameters_graph_and_replay(live_node, rclpy_contexts, 
         )
 
     assert wait_for(matched, 15.0, [executor]), f"node not discovered; log:\n{node_proc.log()[-3000:]}"
-    time.sleep(0.3)  # let the reliable readers' matching settle on the node side too
+    # That is our side's view only: the node's volatile output writers may not have matched our
+    # readers yet (their first outputs would never reach us). Warm up until every output topic
+    # has delivered; the recording (and so the replay below) holds the warm-up too.
+    warmup_sent = []
+
+    def publish_warmup(k: int) -> None:
+        warmup_sent.append(warmup_stamp_ns(START_STAMP_NS, k))
+        publisher.publish(zero_sample(warmup_sent[-1], ["j3"]))
+
+    prime_until_seen(
+        publish_warmup,
+        lambda: all(received[t] for t in OUTPUT_TOPICS),
+        [executor],
+        status=lambda: ({t: len(v) for t, v in received.items()}, node_proc.log()[-2000:]),
+    )
 
     samples = fanuc_samples()
     for stamp_ns, acceleration in samples:
@@ -118,13 +138,13 @@ def test_topics_services_parameters_graph_and_replay(live_node, rclpy_contexts, 
     # Per-sample outputs: all but the last `lag_samples` (= 1) arrive while the node runs.
     expected_live = len(samples) - 1
     assert wait_for(
-        lambda: all(len(received[t]) >= expected_live for t in OUTPUT_TOPICS if t != "segments"),
+        lambda: all(len(measured(received[t], START_STAMP_NS)) >= expected_live for t in OUTPUT_TOPICS if t != "segments"),
         10.0,
         [executor],
-    ), {t: len(v) for t, v in received.items()}
+    ), {t: len(measured(v, START_STAMP_NS)) for t, v in received.items()}
 
     # ~/get_segments: contiguous, C4-continuous local quintics of q over the requested span.
-    derivs = received["joint_higher_derivatives"]
+    derivs = measured(received["joint_higher_derivatives"], START_STAMP_NS)
     probe = derivs[5:10]
     get_segments = peer.create_client(GetSegments, f"{NS}/hodyn/get_segments")
     request = GetSegments.Request()
@@ -213,13 +233,15 @@ def test_topics_services_parameters_graph_and_replay(live_node, rclpy_contexts, 
     assert f"{NS}/hodyn/get_parameters" in services and f"{NS}/hodyn/reset" in services
 
     # Live equals replay: stop the node (clean SIGINT: complete recording), replay its input.
-    live_received = {t: list(v) for t, v in received.items()}
+    # Compared from the measured stream's first output on (the live warm-up outputs begin
+    # wherever our readers matched; the replay has them all).
+    live_received = {t: measured(v, START_STAMP_NS) for t, v in received.items()}
     assert node_proc.stop() == 0, node_proc.log()[-3000:]
     recorded = read_mcap(record)
     inputs = by_suffix(recorded, "joint_accelerations")
-    assert [(m.header.stamp.sec * 1_000_000_000 + m.header.stamp.nanosec, m.acceleration[0]) for m in inputs] == [
+    assert [(header_stamp_ns(m), m.acceleration[0]) for m in inputs] == [(s, 0.0) for s in warmup_sent] + [
         (s, a) for s, a in samples
-    ], "the recording holds exactly the samples rclpy sent"
+    ], "the recording holds exactly the samples rclpy sent (warm-up, then fanuc-rotation)"
     replayed_path = tmp_path / "replay.mcap"
     params_file = tmp_path / "fanuc.params.yaml"
     params_file.write_text(
@@ -231,8 +253,13 @@ def test_topics_services_parameters_graph_and_replay(live_node, rclpy_contexts, 
     )
     assert done_replay.returncode == 0, done_replay.stderr[-3000:]
     replayed = read_mcap(replayed_path)
+    # The premise of the warm-up (node_helpers): all-zero accelerations from rest fit to exactly
+    # zero, so the measured fit starts from the same zero state as on a fresh node.
+    warmup_derivs = [m for m in by_suffix(replayed, "joint_higher_derivatives") if header_stamp_ns(m) < START_STAMP_NS]
+    assert len(warmup_derivs) == len(warmup_sent)
+    assert all(list(m.position) == [0.0] and list(m.velocity) == [0.0] for m in warmup_derivs), warmup_derivs[-1]
     for topic in OUTPUT_TOPICS:
-        want = [fields(m) for m in by_suffix(replayed, topic)]
+        want = [fields(m) for m in measured(by_suffix(replayed, topic), START_STAMP_NS)]
         got = [fields(m) for m in live_received[topic]]
         assert got == want[: len(got)], f"{topic}: live differs from replay"
         if topic != "segments":
