@@ -2,7 +2,8 @@
 its own input only. Node A takes its robot model from its latched (transient local) relative
 robot description topic, /robot_a/robot_description, as robot_state_publisher in /robot_a
 serves it (no remap); node B in /robot_b does not see it and runs spline-only (said once in
-its log). ~/reset answers on each node separately."""
+its log). ~/reset answers on each node separately. Both nodes are warmed up before the measured
+samples (node_helpers: prime until seen)."""
 
 from __future__ import annotations
 
@@ -10,12 +11,17 @@ import time
 
 from node_helpers import (
     FANUC_URDF,
+    START_STAMP_NS,
     NodeProcess,
     call_with_retry,
     fanuc_samples,
+    measured,
     node_args,
     node_env,
+    prime_until_seen,
     wait_for,
+    warmup_stamp_ns,
+    zero_sample,
 )
 
 
@@ -108,6 +114,16 @@ def test_two_namespaces_no_cross_talk(hodyn_bin, rclpy_contexts, tmp_path):
         print(f"discovery of both nodes: {time.monotonic() - started:.2f} s after they started")
         # The latched description reaches node A before its first sample.
         assert wait_for(lambda: "robot model from" in nodes["/robot_a"].log(), 5.0, [executor]), nodes["/robot_a"].log()
+        # The match above is our side's view only: warm up both nodes until every output
+        # checked below has arrived from each (node_helpers: prime until seen). The warm-up is
+        # all zeros for both, so B = -2 A holds for the measured stream too.
+        wanted = {"/robot_a": ("derivs", "energies", "states"), "/robot_b": ("derivs", "states")}
+        prime_until_seen(
+            lambda k: [p.publish(zero_sample(warmup_stamp_ns(START_STAMP_NS, k), ["j3"])) for p in publishers.values()],
+            lambda: all(got[ns][key] for ns, keys in wanted.items() for key in keys),
+            [executor],
+            status=lambda: {ns: {k: len(v) for k, v in g.items()} for ns, g in got.items()},
+        )
 
         # Node A gets fanuc-rotation, node B the same motion scaled by -2 (so each output shows
         # whose input it came from).
@@ -125,14 +141,16 @@ def test_two_namespaces_no_cross_talk(hodyn_bin, rclpy_contexts, tmp_path):
         expected = len(samples) - 1  # lag_samples = 1
         # Every output checked below, not only the derivatives: the three topics are three
         # writers, and the last energies can still be in flight when the last derivative is in.
-        wanted = {"/robot_a": ("derivs", "energies", "states"), "/robot_b": ("derivs", "states")}
 
         def arrived() -> bool:
-            return all(len(got[ns][key]) >= expected for ns, keys in wanted.items() for key in keys)
+            return all(
+                len(measured(got[ns][key], START_STAMP_NS)) >= expected for ns, keys in wanted.items() for key in keys
+            )
 
         assert wait_for(arrived, 10.0, [executor]), {ns: {k: len(v) for k, v in g.items()} for ns, g in got.items()}
-        time.sleep(0.2)
-        executor.spin_once(timeout_sec=0.05)
+        wait_for(lambda: False, 0.2, [executor])  # anything extra (cross-talk) would land now
+        # The warm-up's last outputs (held back by the lag) come with the first measured samples.
+        got = {ns: {key: measured(v, START_STAMP_NS) for key, v in g.items()} for ns, g in got.items()}
         by_stamp = {ns: {(m.header.stamp.sec, m.header.stamp.nanosec): m for m in g["derivs"]} for ns, g in got.items()}
         for ns in nodes:
             # Exactly one output per knot: nothing from the other node's input arrived here.
