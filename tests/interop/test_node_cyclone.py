@@ -1,8 +1,8 @@
 """An rmw_cyclonedds-style peer (Python `cyclonedds`, loopback-only config, the rmw_cyclonedds
 wire conventions: `rt/`/`rq/`/`rr/` topics, `pkg::msg::dds_::Type_` names, requests and replies
 prefixed by the client guid and sequence number) against `hodyn serve` started with
-RMW_IMPLEMENTATION=rmw_cyclonedds_cpp: it publishes fanuc-rotation, subscribes to the outputs
-and calls ~/evaluate."""
+RMW_IMPLEMENTATION=rmw_cyclonedds_cpp: it publishes fanuc-rotation (after a warm-up,
+node_helpers: prime until seen), subscribes to the outputs and calls ~/evaluate."""
 
 # No `from __future__ import annotations`: cyclonedds resolves the field types at run time.
 import os
@@ -11,7 +11,19 @@ from dataclasses import dataclass, field
 
 import pytest
 
-from node_helpers import FANUC_URDF, NodeProcess, fanuc_samples, node_args, node_env, wait_for
+from node_helpers import (
+    FANUC_URDF,
+    START_STAMP_NS,
+    NodeProcess,
+    fanuc_samples,
+    measured,
+    node_args,
+    node_env,
+    prime_until_seen,
+    retry_request,
+    wait_for,
+    warmup_stamp_ns,
+)
 
 NS = "/cyc"
 # DESIGN.md §5: loopback only, no multicast, unicast discovery to 127.0.0.1.
@@ -135,21 +147,36 @@ def test_cyclone_peer_topics_and_evaluate(hodyn_bin, tmp_path, cyclone_env):
             )
 
         assert wait_for(matched, 15.0), f"cyclone peer did not match the node; log:\n{node.log()[-3000:]}"
-        time.sleep(0.3)
 
-        samples = fanuc_samples()
-        for stamp_ns, acceleration in samples:
+        def write(stamp_ns: int, acceleration: float) -> None:
             sec, nanosec = divmod(stamp_ns, 1_000_000_000)
             input_writer.write(JointAccelerations(Header(Time(sec, nanosec), ""), ["j3"], [acceleration]))
-            time.sleep(0.005)
 
         derivs: list = []
 
-        def got_all() -> bool:
+        def take_derivs() -> list:
             derivs.extend(derivs_reader.take(N=1000))
-            return len(derivs) >= len(samples) - 1  # lag_samples = 1
+            return derivs
 
-        assert wait_for(got_all, 10.0), (len(derivs), node.log()[-2000:])
+        # The matched lists are this participant's view only: the node's output writer may not
+        # have matched our reader yet (its first outputs would never reach us). Warm up until a
+        # derivative arrives.
+        prime_until_seen(
+            lambda k: write(warmup_stamp_ns(START_STAMP_NS, k), 0.0),
+            lambda: bool(take_derivs()),
+            status=lambda: node.log()[-2000:],
+        )
+
+        samples = fanuc_samples()
+        for stamp_ns, acceleration in samples:
+            write(stamp_ns, acceleration)
+            time.sleep(0.005)
+
+        def got_all() -> bool:
+            return len(measured(take_derivs(), START_STAMP_NS)) >= len(samples) - 1  # lag_samples = 1
+
+        assert wait_for(got_all, 10.0), (len(measured(derivs, START_STAMP_NS)), node.log()[-2000:])
+        derivs = measured(derivs, START_STAMP_NS)  # the warm-up's are stamped before the samples
         stamps = [(m.header.stamp.sec, m.header.stamp.nanosec) for m in derivs]
         assert stamps == [divmod(s, 1_000_000_000) for s, _ in samples[: len(stamps)]]
         assert all(list(m.name) == ["j3"] for m in derivs)
@@ -160,20 +187,19 @@ def test_cyclone_peer_topics_and_evaluate(hodyn_bin, tmp_path, cyclone_env):
 
         # ~/evaluate over the Cyclone service mapping (retry: the first request may be lost).
         want = derivs[10:13]
-        reply = None
-        for attempt in range(10):
-            request_writer.write(
-                EvaluateRequest(0x1234_5678_9ABC_DEF0, attempt + 1, [m.header.stamp for m in want])
-            )
-            deadline = time.monotonic() + 1.0
-            while time.monotonic() < deadline and reply is None:
-                for r in reply_reader.take(N=10):
-                    if r.sequence_number == attempt + 1 and r.client_guid == 0x1234_5678_9ABC_DEF0:
-                        reply = r
-                time.sleep(0.02)
-            if reply is not None:
-                break
-        assert reply is not None, f"no ~/evaluate reply over the Cyclone mapping; log:\n{node.log()[-2000:]}"
+        client_guid = 0x1234_5678_9ABC_DEF0
+
+        def send(attempt: int) -> None:
+            request_writer.write(EvaluateRequest(client_guid, attempt + 1, [m.header.stamp for m in want]))
+
+        def poll(attempt: int):
+            for r in reply_reader.take(N=10):
+                if r.sequence_number == attempt + 1 and r.client_guid == client_guid:
+                    return r
+            time.sleep(0.02)
+            return None
+
+        reply = retry_request(send, poll, attempts=10, per_call_s=1.0, what=f"~/evaluate over the Cyclone mapping ({NS})")
         assert reply.success, reply.message
         assert len(reply.derivatives) == len(want)
         assert len(reply.energies) == len(want) and len(reply.torques) == len(want)
