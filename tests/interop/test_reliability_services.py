@@ -73,7 +73,9 @@ def peer_with_samples(rclpy_contexts, node: NodeProcess, name: str):
         20.0,
         [executor],
     ), node.log()[-2000:]
-    time.sleep(0.5)
+    # That is our side's view of the match only, which is enough for the input here: our writer
+    # and the node's reader are both reliable, and the writer keeps all SAMPLES (keep last 1000),
+    # so whatever the node's reader misses before it has matched is repaired.
     # Before any sample: ~/evaluate is refused with a reason (no fit yet).
     request = Evaluate.Request()
     request.stamps = [time_msg(START_NS)]
@@ -83,7 +85,13 @@ def peer_with_samples(rclpy_contexts, node: NodeProcess, name: str):
         publisher.publish(make_sample(START_NS + i * PERIOD_NS, JOINTS, acceleration_at(i * PERIOD_NS * 1e-9 % 2.0)))
         if i % 20 == 19:
             executor.spin_once(timeout_sec=0.005)
-    assert wait_for(lambda: len(derivs) >= SAMPLES - 1, 20.0, [executor]), len(derivs)
+    # The node has processed every sample once the last live output (for sample SAMPLES - 2,
+    # lag 1) is in: the input is reliable and in order. Not a count of outputs: the first ones
+    # may never reach us (the node's output writer matches our reader when it does).
+    last_live_ns = START_NS + (SAMPLES - 2) * PERIOD_NS
+    assert wait_for(lambda: any(stamp_ns(m) == last_live_ns for m in derivs), 20.0, [executor]), (
+        f"no derivative for the sample at {last_live_ns} ns ({len(derivs)} derivatives received)"
+    )
     return peer, executor, clients
 
 
