@@ -17,6 +17,9 @@ recording read afterwards by hodyn (`hodyn recover`) and by the independent Pyth
   from then on equal a replay with the new model, before it with the old one); a description whose
   joints do not match is rejected with a reason naming them and the old model stays.
 
+Every test sends its measured samples only after the node's outputs have reached the peer
+(node_helpers: prime until seen), so no first output or input is lost to a half-made match.
+
 Figures (data lost at SIGKILL, …) are printed; run with `-s` to see them
 (`tests/interop/run.sh -k faults -s`)."""
 
@@ -37,14 +40,18 @@ import pytest
 from conftest import REPO_ROOT, run_hodyn
 from node_helpers import (
     FANUC_URDF,
+    START_STAMP_NS,
     NodeProcess,
     by_suffix,
     fanuc_samples,
+    measured,
     node_args,
     node_env,
+    prime_until_seen,
     qos,
     read_mcap,
     wait_for,
+    warmup_stamp_ns,
 )
 
 # The bound of issues #4 and #6: a SIGKILL loses at most this much of the input.
@@ -142,13 +149,25 @@ class Peer:
             self.closed = True
             close_participant(self.executor, self.node, self.context)
 
-    def wait_matched(self, node, timeout_s: float = 15.0):
-        """Until the node's writers have matched this peer's readers: the output subscriptions
-        are announced before the /diagnostics one, so a node status received means the node has
-        processed them too (outputs published before that would be lost to this peer)."""
-        count_before = len(self.node_status())
-        ok = wait_for(lambda: len(self.node_status()) > count_before, timeout_s, [self.executor])
-        assert ok, f"no node status on /diagnostics within {timeout_s} s; log:\n{node.log()[-2000:]}"
+    def prime(self, node, pub: "Publisher", measured_start_ns: int) -> list[tuple[int, float]]:
+        """Warm-up (node_helpers: prime until seen) before a measured stream starting at
+        measured_start_ns: zero samples from `pub` until every output this peer watches has
+        arrived, i.e. the node's reader has matched `pub` and its writers have matched this
+        peer's readers (a match seen on our side says neither). Returns the (stamp, acceleration)
+        pairs sent (all recorded by the node: the input is reliable)."""
+        sent: list[tuple[int, float]] = []
+
+        def publish(k: int) -> None:
+            sent.append((warmup_stamp_ns(measured_start_ns, k), 0.0))
+            pub.publish(sample(*sent[-1]))
+
+        prime_until_seen(
+            publish,
+            lambda: all(self.got.values()),
+            [self.executor, pub.executor],
+            status=lambda: ({k: len(v) for k, v in self.got.items()}, node.log()[-2000:]),
+        )
+        return sent
 
     def spin(self, seconds: float):
         deadline = time.monotonic() + seconds
@@ -213,8 +232,9 @@ class WrappedNode(NodeProcess):
         )
 
 
-def connect(node, ns: str, name: str) -> tuple[Peer, Publisher]:
-    """A peer and a publisher, matched with the node both ways (bounded waits)."""
+def connect(node, ns: str, name: str, measured_start_ns: int) -> tuple[Peer, Publisher, list[tuple[int, float]]]:
+    """A peer and a publisher, matched with the node both ways (bounded waits), and the warm-up
+    samples sent to prove it (Peer.prime) before a measured stream from measured_start_ns."""
     peer = Peer(ns, f"{name}_peer")
     pub = Publisher(f"{ns}/joint_accelerations", f"{name}_driver")
     assert wait_for(
@@ -222,8 +242,8 @@ def connect(node, ns: str, name: str) -> tuple[Peer, Publisher]:
         15.0,
         [pub.executor, peer.executor],
     ), node.log()[-2000:]
-    peer.wait_matched(node)
-    return peer, pub
+    warmup = peer.prime(node, pub, measured_start_ns)
+    return peer, pub, warmup
 
 
 def start_node(hodyn_bin, tmp_path: Path, ns: str, params: dict[str, str], prefix: list[str] | None = None):
@@ -288,20 +308,35 @@ def test_sigkill_loses_at_most_200_ms_and_recover_makes_the_file_whole(
     record = tmp_path / "killed.mcap"
     node = start_node(hodyn_bin, tmp_path, ns, {"robot_description_file": str(FANUC_URDF), "record.path": str(record)})
     try:
+        peer = Peer(ns, "kill_peer")
         pub = Publisher(f"{ns}/joint_accelerations", "kill_driver")
         assert wait_for(pub.matched, 15.0, [pub.executor]), node.log()[-2000:]
-        time.sleep(0.3)
         # 500 Hz, stamps = wall clock at publish: the loss is measured in the data's own time.
+        # pub.matched() is our side's view only: a sample the node's reader missed before it
+        # matched would be repaired only at the writer's next heartbeat, and the reliable reader
+        # holds back everything after it until then, possibly past the kill. So the run's clock
+        # starts when the first output has come back (prime until seen, here on the stream itself:
+        # nothing below compares outputs), bounded by prime_s.
         published: list[tuple[int, float]] = []
         period_s = 0.002
         run_s = 1.5 + kill_phase_ms / 1000.0
-        start = time.monotonic()
-        next_t = start
-        while time.monotonic() - start < run_s:
+        prime_s = 20.0
+        primed_at = None
+        begun = time.monotonic()
+        next_t = begun
+        while primed_at is None or time.monotonic() - primed_at < run_s:
             now_ns = time.time_ns()
             acceleration = 3.0 * math.sin(2.0 * (now_ns % 10**10) / 1e9)
             pub.publish(sample(now_ns, acceleration))
             published.append((now_ns, acceleration))
+            if primed_at is None:
+                peer.executor.spin_once(timeout_sec=0)
+                if peer.got["torques"]:
+                    primed_at = time.monotonic()
+                else:
+                    assert time.monotonic() - begun < prime_s, (
+                        f"no output within {prime_s} s of publishing; log:\n{node.log()[-2000:]}"
+                    )
             next_t += period_s
             time.sleep(max(0.0, next_t - time.monotonic()))
         kill_ns = time.time_ns()
@@ -349,15 +384,15 @@ def test_sigterm_and_sigint_finish_the_file_with_nothing_lost(hodyn_bin, tmp_pat
     record = tmp_path / "clean.mcap"
     node = start_node(hodyn_bin, tmp_path, ns, {"robot_description_file": str(FANUC_URDF), "record.path": str(record)})
     try:
-        peer, pub = connect(node, ns, "term")
+        peer, pub, warmup = connect(node, ns, "term", START_STAMP_NS)
         samples = fanuc_samples()
         for stamp, acceleration in samples:
             pub.publish(sample(stamp, acceleration))
             peer.executor.spin_once(timeout_sec=0.005)
         expected_live = len(samples) - LAG_SAMPLES
-        assert wait_for(lambda: len(peer.got["torques"]) >= expected_live, 10.0, [peer.executor]), (
-            {k: len(v) for k, v in peer.got.items()}
-        )
+        assert wait_for(
+            lambda: len(measured(peer.got["torques"], START_STAMP_NS)) >= expected_live, 10.0, [peer.executor]
+        ), {k: len(measured(v, START_STAMP_NS)) for k, v in peer.got.items()}
         node.proc.send_signal(signum)
         code = node.proc.wait(timeout=15)
         peer.spin(0.3)
@@ -365,7 +400,7 @@ def test_sigterm_and_sigint_finish_the_file_with_nothing_lost(hodyn_bin, tmp_pat
     finally:
         node.stop()
     assert code == 0, log[-3000:]
-    assert f"{len(samples)} samples received" in log, log[-2000:]
+    assert f"{len(warmup) + len(samples)} samples received" in log, log[-2000:]
 
     # Finished: hodyn's reader finds no truncation, mcap finds the summary; both read everything.
     recorded, report = recover_report(hodyn_bin, record, tmp_path / "copy.mcap")
@@ -378,15 +413,18 @@ def test_sigterm_and_sigint_finish_the_file_with_nothing_lost(hodyn_bin, tmp_pat
 
     messages = read_mcap(record)
     inputs = [(stamp_ns(m), m.acceleration[0]) for m in by_suffix(messages, "joint_accelerations")]
-    assert inputs == samples, "every input the node received is in the file"
+    assert inputs == warmup + samples, "every input the node received is in the file"
     # Outputs too: one per sample of each kind (the last ones emitted at shutdown), the ones the
-    # peer received among them unchanged.
+    # peer received among them unchanged (compared on the measured samples' outputs: the live
+    # warm-up outputs begin wherever the peer's readers matched).
     for key, topic in [("derivs", "joint_higher_derivatives"), ("energies", "acceleration_energies"), ("torques", "higher_order_torques")]:
         in_file = by_suffix(messages, topic)
-        assert len(in_file) == len(samples), (topic, len(in_file))
-        live = peer.got[key]
+        assert len(in_file) == len(warmup) + len(samples), (topic, len(in_file))
+        in_file = measured(in_file, START_STAMP_NS)
+        live = measured(peer.got[key], START_STAMP_NS)
+        assert len(live) >= len(samples) - LAG_SAMPLES, (topic, len(live))
         assert [fields(m) for m in live] == [fields(m) for m in in_file[: len(live)]], topic
-    assert len(by_suffix(messages, "estimated_joint_states")) == len(samples)
+    assert len(by_suffix(messages, "estimated_joint_states")) == len(warmup) + len(samples)
     print(f"\n{signal.Signals(signum).name}: exit 0, {recorded} messages, {len(samples)} inputs, finished file")
 
 
@@ -441,9 +479,9 @@ def test_unwritable_or_full_recording_path_stops_recording_not_outputs(hodyn_bin
         prefix=wrap,
     )
     try:
-        peer, pub = connect(node, ns, "disk")
-        period_ns = 2_000_000  # 500 Hz
         t0 = time.time_ns()
+        peer, pub, _ = connect(node, ns, "disk", t0)
+        period_ns = 2_000_000  # 500 Hz
         # Until the node reports the recording error (full: when the 256 KiB are used up).
         sent = 0
         deadline = time.monotonic() + 30.0
@@ -495,11 +533,13 @@ def test_publisher_gone_and_back_restarts_the_fit_via_the_gap_rule(hodyn_bin, tm
         peer = Peer(ns, "gap_peer")
         pub = Publisher(f"{ns}/joint_accelerations", "gap_driver")
         assert wait_for(pub.matched, 15.0, [pub.executor]), node.log()[-2000:]
-        peer.wait_matched(node)
+        peer.prime(node, pub, t0)
         for stamp, a in first:
             pub.publish(sample(stamp, a))
             peer.executor.spin_once(timeout_sec=0.002)
-        assert wait_for(lambda: len(peer.got["torques"]) >= len(first) - LAG_SAMPLES, 10.0, [peer.executor])
+        assert wait_for(
+            lambda: len(measured(peer.got["torques"], t0)) >= len(first) - LAG_SAMPLES, 10.0, [peer.executor]
+        ), {k: len(measured(v, t0)) for k, v in peer.got.items()}
         # The driver goes away (its participant leaves) and a new one comes back 1.5 s later,
         # stamps continuing in real time: a gap of 1.5 s > input.max_gap (0.5 s default).
         pub.close()
@@ -508,13 +548,18 @@ def test_publisher_gone_and_back_restarts_the_fit_via_the_gap_rule(hodyn_bin, tm
         back_start = first[-1][0] + gap_ns
         second = [(back_start + i * period_ns, accel(200 + i)) for i in range(80)]
         pub2 = Publisher(f"{ns}/joint_accelerations", "gap_driver")
+        # Our side's view of the match is enough here: pub2 and the node's reader are reliable,
+        # pub2 keeps all 80 samples (keep last 1000), so what the node's reader misses before it
+        # has matched pub2 is repaired (within a heartbeat period, well inside the wait below);
+        # the peer's readers have been matched since the warm-up.
         assert wait_for(pub2.matched, 15.0, [pub2.executor]), node.log()[-2000:]
-        time.sleep(0.3)
         for stamp, a in second:
             pub2.publish(sample(stamp, a))
             peer.executor.spin_once(timeout_sec=0.002)
         total = len(first) + len(second)
-        assert wait_for(lambda: len(peer.got["torques"]) >= total - LAG_SAMPLES, 10.0, [peer.executor])
+        assert wait_for(
+            lambda: len(measured(peer.got["torques"], t0)) >= total - LAG_SAMPLES, 20.0, [peer.executor]
+        ), {k: len(measured(v, t0)) for k, v in peer.got.items()}
         peer.spin(1.2)  # a 1 Hz node status after the return
         code = node.stop()
         log = node.log_path.read_text()
@@ -522,12 +567,14 @@ def test_publisher_gone_and_back_restarts_the_fit_via_the_gap_rule(hodyn_bin, tm
         node.stop()
     assert code == 0, log[-2000:]
 
-    # Diagnostics: the pipeline counted one gap restart, and no sample was rejected.
-    assert "1" in peer.pipeline_value("gap_restarts"), peer.pipeline_value("gap_restarts")
+    # Diagnostics: the pipeline counted two gap restarts (warm-up → first, and the return), and
+    # no sample was rejected.
+    restarts = peer.pipeline_value("gap_restarts")
+    assert restarts and restarts[-1] == "2" and "3" not in restarts, restarts
     assert peer.node_status()[-1]["rejected"] == "0"
 
-    derivs = {stamp_ns(m): m for m in peer.got["derivs"]}
-    torques = {stamp_ns(m): m for m in peer.got["torques"]}
+    derivs = {stamp_ns(m): m for m in measured(peer.got["derivs"], t0)}
+    torques = {stamp_ns(m): m for m in measured(peer.got["torques"], t0)}
     assert sorted(derivs) == [s for s, _ in first + second][: len(derivs)]
     # The old fit was finished at the gap: its last knot's output exists, and the new fit starts
     # there with q, q' carried over.
@@ -574,7 +621,7 @@ def test_publisher_gone_and_back_restarts_the_fit_via_the_gap_rule(hodyn_bin, tm
         assert fields(torques[key]) == fields(want_t), key
         compared += 1
     assert compared >= len(second) - LAG_SAMPLES
-    print(f"\npublisher gone for 1.5 s and back: 1 gap restart, {compared} outputs after the return equal a fresh fit")
+    print(f"\npublisher gone for 1.5 s and back: 1 gap restart (after the warm-up's), {compared} outputs after the return equal a fresh fit")
 
 
 # --- robot_description changing while running -------------------------------------------------
@@ -607,25 +654,28 @@ def test_robot_description_change_applies_at_the_next_sample_or_is_rejected(hody
         pub = Publisher(f"{ns}/joint_accelerations", "desc_driver")
         assert wait_for(lambda: pub.matched() and description.get_subscription_count() >= 1, 15.0, [pub.executor, peer.executor])
         assert wait_for(lambda: f"robot model from {ns}/robot_description" in node.log(), 10.0, [peer.executor]), node.log()
-        peer.wait_matched(node)
+        warmup = peer.prime(node, pub, START_STAMP_NS)
 
         def send(part):
             for stamp, a in part:
                 pub.publish(sample(stamp, a))
                 peer.executor.spin_once(timeout_sec=0.005)
 
+        def live_count() -> int:
+            return len(measured(peer.got["torques"], START_STAMP_NS))
+
         send(samples[:split_change])
-        assert wait_for(lambda: len(peer.got["torques"]) >= split_change - LAG_SAMPLES, 10.0, [peer.executor])
+        assert wait_for(lambda: live_count() >= split_change - LAG_SAMPLES, 10.0, [peer.executor])
         # robot_state_publisher republishes the latched description: a heavier arm.
         description.publish(String(data=heavy_urdf.read_text()))
         assert wait_for(lambda: "robot model changed" in node.log(), 10.0, [peer.executor]), node.log()[-2000:]
         send(samples[split_change:split_reject])
-        assert wait_for(lambda: len(peer.got["torques"]) >= split_reject - LAG_SAMPLES, 10.0, [peer.executor])
+        assert wait_for(lambda: live_count() >= split_reject - LAG_SAMPLES, 10.0, [peer.executor])
         # A description of another robot (joints q1, q2, q3, not j3): rejected, the model stays.
         description.publish(String(data=(REPO_ROOT / "robots" / "two_tr.urdf").read_text()))
         assert wait_for(lambda: "rejected" in node.log(), 10.0, [peer.executor]), node.log()[-2000:]
         send(samples[split_reject:])
-        assert wait_for(lambda: len(peer.got["torques"]) >= len(samples) - LAG_SAMPLES, 10.0, [peer.executor])
+        assert wait_for(lambda: live_count() >= len(samples) - LAG_SAMPLES, 10.0, [peer.executor])
         peer.spin(1.2)
         status = peer.node_status()[-1]
         code = node.stop()
@@ -643,19 +693,22 @@ def test_robot_description_change_applies_at_the_next_sample_or_is_rejected(hody
     # sample on. The change arrived after sample split_change-1 was processed; that sample's own
     # output (lag 1) is emitted with the next sample, so outputs [0, split_change - lag) are the
     # old model's and the rest the new one's. The kinematics do not depend on the model.
+    # Compared on the measured samples' outputs (the warm-up ran with the first model).
     inputs = by_suffix(read_mcap(record), "joint_accelerations")
-    assert [(stamp_ns(m), m.acceleration[0]) for m in inputs] == samples
+    assert [(stamp_ns(m), m.acceleration[0]) for m in inputs] == warmup + samples
     old = replay(hodyn_bin, record, replay_params(tmp_path, "old", FANUC_URDF), tmp_path / "old.mcap")
     new = replay(hodyn_bin, record, replay_params(tmp_path, "new", heavy_urdf), tmp_path / "new.mcap")
     boundary = split_change - LAG_SAMPLES
     for key, topic in [("torques", "higher_order_torques"), ("energies", "acceleration_energies"), ("derivs", "joint_higher_derivatives")]:
-        live = [fields(m) for m in peer.got[key]]
-        want_old = [fields(m) for m in by_suffix(old, topic)]
-        want_new = [fields(m) for m in by_suffix(new, topic)]
+        live = [fields(m) for m in measured(peer.got[key], START_STAMP_NS)]
+        want_old = [fields(m) for m in measured(by_suffix(old, topic), START_STAMP_NS)]
+        want_new = [fields(m) for m in measured(by_suffix(new, topic), START_STAMP_NS)]
         assert len(live) >= len(samples) - LAG_SAMPLES
         for i, got in enumerate(live):
             want = want_old[i] if i < boundary else want_new[i]
             assert got == want, (topic, i, "old" if i < boundary else "new")
     # The two models really differ (the check above could not pass by accident).
-    assert fields(by_suffix(old, "higher_order_torques")[boundary]) != fields(by_suffix(new, "higher_order_torques")[boundary])
+    assert fields(measured(by_suffix(old, "higher_order_torques"), START_STAMP_NS)[boundary]) != fields(
+        measured(by_suffix(new, "higher_order_torques"), START_STAMP_NS)[boundary]
+    )
     print(f"\nrobot_description change: applied from output {boundary} (next sample); other joints rejected, old model kept")
