@@ -97,12 +97,21 @@ def wait_for(predicate, timeout_s: float, executors=(), step_s: float = 0.05) ->
 def call_with_retry(executor, client, request, attempts: int = 10, per_call_s: float = 1.5):
     """The first call right after discovery is sometimes lost (DESIGN.md §5): retry (rclpy)."""
     assert client.wait_for_service(timeout_sec=10.0), f"service {client.srv_name} not discovered"
+    return retry_future(
+        executor, lambda: client.call_async(request), client.srv_name, attempts, per_call_s, client.remove_pending_request
+    )
+
+
+def retry_future(executor, start, what: str, attempts: int = 10, per_call_s: float = 1.5, abandon=None):
+    """An rclpy call that returns a Future (start(), e.g. a client's call_async or an
+    AsyncParameterClient method), retried as DESIGN.md §5 says; abandon(future) (if given) drops
+    an unanswered attempt. The result, or AssertionError naming `what`."""
     pending = []
 
     def send(_attempt: int) -> None:
-        if pending:
-            client.remove_pending_request(pending.pop())
-        pending.append(client.call_async(request))
+        if pending and abandon is not None and not pending[-1].done():
+            abandon(pending[-1])
+        pending.append(start())
 
     def poll(_attempt: int):
         executor.spin_once(timeout_sec=0.02)
@@ -110,10 +119,10 @@ def call_with_retry(executor, client, request, attempts: int = 10, per_call_s: f
         return future.result() if future.done() else None
 
     try:
-        return retry_request(send, poll, attempts, per_call_s, f"{client.srv_name}")
+        return retry_request(send, poll, attempts, per_call_s, what)
     finally:
-        if pending and not pending[-1].done():
-            client.remove_pending_request(pending.pop())
+        if pending and abandon is not None and not pending[-1].done():
+            abandon(pending[-1])
 
 
 def retry_request(send, poll, attempts: int = 10, per_call_s: float = 1.5, what: str = "request"):

@@ -25,6 +25,7 @@ from node_helpers import (
     node_env,
     prime_until_seen,
     read_mcap,
+    retry_future,
     wait_for,
     warmup_stamp_ns,
     zero_sample,
@@ -206,19 +207,25 @@ def test_topics_services_parameters_graph_and_replay(live_node, rclpy_contexts, 
     params = AsyncParameterClient(peer, f"{NS}/hodyn")
     assert params.wait_for_services(timeout_sec=10.0)
 
-    def done(future):
-        assert wait_for(future.done, 5.0, [executor]), "parameter service did not answer"
-        return future.result()
-
-    listed = done(params.list_parameters()).result.names
+    # Each parameter service is called for the first time here: retried (DESIGN.md §5).
+    listed = retry_future(executor, params.list_parameters, "list_parameters").result.names
     for name in ("spline.lag_samples", "input.max_gap", "record.path", "use_sim_time", "robot_description_file"):
         assert name in listed, (name, listed)
-    values = done(params.get_parameters(["spline.lag_samples", "input.qos"])).values
+    values = retry_future(
+        executor, lambda: params.get_parameters(["spline.lag_samples", "input.qos"]), "get_parameters"
+    ).values
     assert values[0].integer_value == 1 and values[1].string_value == "reliable"
-    described = done(params.describe_parameters(["input.max_gap", "spline.lag_samples"])).descriptors
+    described = retry_future(
+        executor, lambda: params.describe_parameters(["input.max_gap", "spline.lag_samples"]), "describe_parameters"
+    ).descriptors
     assert described[1].read_only is True and described[1].description
-    results = done(
-        params.set_parameters([Parameter("spline.lag_samples", value=3), Parameter("use_sim_time", value=False)])
+    # Setting the same values again on a retry changes nothing.
+    results = retry_future(
+        executor,
+        lambda: params.set_parameters(
+            [Parameter("spline.lag_samples", value=3), Parameter("use_sim_time", value=False)]
+        ),
+        "set_parameters",
     ).results
     assert results[0].successful is False and "read-only" in results[0].reason
     assert results[1].successful is True
