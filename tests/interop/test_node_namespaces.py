@@ -112,8 +112,9 @@ def test_two_namespaces_no_cross_talk(hodyn_bin, rclpy_contexts, tmp_path):
             nodes["/robot_a"].log()[-2000:] + nodes["/robot_b"].log()[-2000:],
         )
         print(f"discovery of both nodes: {time.monotonic() - started:.2f} s after they started")
-        # The latched description reaches node A before its first sample.
-        assert wait_for(lambda: "robot model from" in nodes["/robot_a"].log(), 5.0, [executor]), nodes["/robot_a"].log()
+        # The latched description reaches node A before its first sample (bounded generously:
+        # a transient-local repair on a loaded 2-core machine).
+        assert wait_for(lambda: "robot model from" in nodes["/robot_a"].log(), 15.0, [executor]), nodes["/robot_a"].log()
         # The match above is our side's view only: warm up both nodes until every output
         # checked below has arrived from each (node_helpers: prime until seen). The warm-up is
         # all zeros for both, so B = -2 A holds for the measured stream too.

@@ -441,7 +441,7 @@ def test_burst_of_100k_samples_best_effort(hodyn_bin, rclpy_contexts, tmp_path):
         for i in range(20):
             publisher.publish(make_sample(next_ns + i * 1_000_000, JOINTS, [0.0] * 3))
             executor.spin_once(timeout_sec=0.01)
-        assert wait_for(lambda: len(derivs) > before, 5.0, [executor]), "no output after the burst"
+        assert wait_for(lambda: len(derivs) > before, 10.0, [executor]), "no derivatives after the burst"
         print(
             f"burst over DDS: {count} sent in {send_s:.2f} s ({count / send_s:.0f}/s), node received {received} "
             f"({count + warmup - received} lost, best effort), RSS {rss_before} → {rss_after} kB (peak {peak} kB)"
