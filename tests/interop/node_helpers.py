@@ -150,8 +150,9 @@ def retry_request(send, poll, attempts: int = 10, per_call_s: float = 1.5, what:
 # each been seen, then its measured sequence. The warm-up lies in an earlier stamp range, more
 # than input.max_gap before the measured one: the node finishes the warm-up fit there and starts
 # the measured one afresh (a gap restart, counted in /diagnostics `gap_restarts`), carrying q, q'
-# of the warm-up fit's last knot, which is the zero initial state again (the fit of all-zero
-# accelerations from rest is zero). Outputs of the warm-up are told apart by their stamps
+# of the warm-up fit's last knot, which is the zero initial state again (the interpolating fit of
+# all-zero accelerations from rest is exactly zero, checked in test_node_rclpy; with
+# spline.smoothing on, λ would be chosen on the warm-up instead: no test here does). Outputs of the warm-up are told apart by their stamps
 # (`measured`); a test that replays the node's recording replays the warm-up too.
 WARMUP_LEAD_NS = 60_000_000_000  # the warm-up starts 60 s of stamp time before the measured start
 WARMUP_PERIOD_NS = 20_000_000  # 50 Hz, well within any max_gap used here
