@@ -7,8 +7,9 @@
 Needs rclpy and hodyn_msgs: a ROS 2 install with hodyn_msgs built from msg/ (colcon), or the
 repository's venv (`tests/interop/setup.sh`, then `. tests/interop/env.sh`).
 
---feed publishes the fanuc-rotation motion of the seeds (joint j3, 0 → π rest to rest in 1.7 s,
-52 acceleration samples) on joint_accelerations, as a sensor would; without it the script only
+--feed resets the node's fit (~/reset, j3 at rest at 0) and publishes the fanuc-rotation motion
+of the seeds (joint j3, 0 → π rest to rest in 1.7 s, 52 acceleration samples) on
+joint_accelerations, as a sensor would; without it the script only
 listens and queries (a robot feeds the node). It prints what it got, and with --json one JSON
 object on stdout (tests/interop/test_example_query.py checks it).
 """
@@ -27,7 +28,7 @@ from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
 
 from builtin_interfaces.msg import Time
 from hodyn_msgs.msg import JointAccelerations, JointHigherDerivatives
-from hodyn_msgs.srv import Evaluate, GetSegments
+from hodyn_msgs.srv import Evaluate, GetSegments, Reset
 
 # fanuc-rotation: q(t) = π·p(t/T), p = 35x⁴ − 84x⁵ + 70x⁶ − 20x⁷ (rest to rest), sampled at 30 Hz.
 DURATION_S = 1.7
@@ -94,7 +95,17 @@ def main() -> int:
         if not spin_until(executor, lambda: publisher.get_subscription_count() > 0, 15.0):
             raise SystemExit(f"no subscriber on {ns}/joint_accelerations: is `hodyn serve` running?")
         spin_until(executor, lambda: node.count_publishers(f"{ns}/joint_higher_derivatives") > 0, 5.0)
-        time.sleep(0.3)  # let the node's reader match the publisher as well
+        # Restart the fit at rest at q = 0 (where the motion starts). Its answer is also the
+        # handshake that the node sees us: to reply, the node must have matched this client's
+        # reply reader, and DDS announces our endpoints in creation order over a reliable
+        # channel, so it has matched the derivatives subscription above too (created earlier) —
+        # its writers are volatile, an output sent before that match would never reach us.
+        reset = node.create_client(Reset, f"{ns}/{args.node}/reset")
+        request = Reset.Request()
+        request.name, request.position, request.velocity = ["j3"], [0.0], [0.0]
+        answer = call(executor, reset, request)
+        if not answer.success:
+            print(f"~/reset: {answer.message} (continuing)", file=sys.stderr)
         for i in range(INTERVALS + 1):
             t_s = i * DURATION_S / INTERVALS
             msg = JointAccelerations()
