@@ -185,7 +185,10 @@ pub fn run(args: DemoArgs) -> anyhow::Result<ExitCode> {
         let listening_by = Instant::now() + Duration::from_secs(5);
         while Instant::now() < listening_by {
             let wait = publisher.wait_for_subscription(&sensor);
-            if tokio::time::timeout(Duration::from_millis(50), wait).await.is_ok() {
+            if tokio::time::timeout(Duration::from_millis(50), wait)
+                .await
+                .is_ok()
+            {
                 break;
             }
         }
