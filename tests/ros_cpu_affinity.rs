@@ -6,10 +6,6 @@
 
 mod ros_support;
 
-use std::time::{Duration, Instant};
-
-use hodyn::msgs::hodyn_msgs::msg::JointAccelerations;
-use hodyn::msgs::sensor_msgs::msg::JointState;
 use ros_support::*;
 
 const SAMPLES: i64 = 200;
@@ -62,16 +58,7 @@ async fn run() {
         &[&format!("cpu_affinity:=[{cpu}]")],
     );
     let pid = node.id();
-    let (_context, mut sensor) = peer(&dds, "pinned_sensor");
-    let input = publisher::<JointAccelerations>(&mut sensor, "/pinned/joint_accelerations", 1000);
-    let states = subscription::<JointState>(&mut sensor, "/pinned/estimated_joint_states");
-    let deadline = Instant::now() + Duration::from_secs(20);
-    assert!(
-        wait_matched(deadline, || input.get_subscription_count(&sensor) > 0
-            && states.get_publisher_count(&sensor) > 0)
-        .await,
-        "the node did not match within 20 s"
-    );
+    let sensor = matched_sensor(&dds, "/pinned", "pinned_sensor").await;
 
     // All threads exist once the node has matched (DDS event loop, input thread, workers).
     let threads = thread_affinities(pid);
@@ -90,7 +77,8 @@ async fn run() {
         "cpu_affinity:=[{cpu}], but these threads may run elsewhere: {elsewhere:?}"
     );
 
-    let count = stream_and_count_states(&input, states, &names, SAMPLES, 1000.0).await;
+    let count =
+        stream_and_count_states(&sensor.input, sensor.states, &names, SAMPLES, 1000.0).await;
     let report = stop_node(node);
     assert_eq!(count.failures, 0, "publish failures");
     assert_eq!(
@@ -121,6 +109,7 @@ fn a_cpu_the_process_may_not_use_stops_the_start_with_its_number() {
             &format!("cpu_affinity:=[{missing}]"),
         ])
         .env("ROS_AUTOMATIC_DISCOVERY_RANGE", "OFF")
+        .env("ROS_DOMAIN_ID", loopback_env(80).domain_id.to_string())
         .output()
         .expect("hodyn serve runs");
     let stderr = String::from_utf8_lossy(&output.stderr);

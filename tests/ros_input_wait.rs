@@ -11,8 +11,6 @@ mod ros_support;
 
 use std::time::{Duration, Instant};
 
-use hodyn::msgs::hodyn_msgs::msg::JointAccelerations;
-use hodyn::msgs::sensor_msgs::msg::JointState;
 use ros_support::*;
 
 const SAMPLES: i64 = 300;
@@ -44,17 +42,7 @@ async fn run() {
     let names = joint_names();
     let node = spawn_node_with(&dds, "/spin", None, &[], &["input.wait:=spin"]);
     let pid = node.id();
-    let (_context, mut sensor) = peer(&dds, "spin_sensor");
-    let input = publisher::<JointAccelerations>(&mut sensor, "/spin/joint_accelerations", 1000);
-    let states = subscription::<JointState>(&mut sensor, "/spin/estimated_joint_states");
-    // Polled match counts, not ros2-client's wait futures (tests/ros_discovery.rs).
-    let deadline = Instant::now() + Duration::from_secs(20);
-    assert!(
-        wait_matched(deadline, || input.get_subscription_count(&sensor) > 0
-            && states.get_publisher_count(&sensor) > 0)
-        .await,
-        "the node did not match within 20 s"
-    );
+    let sensor = matched_sensor(&dds, "/spin", "spin_sensor").await;
 
     // While no input arrives, the input thread must be burning CPU (it polls).
     let ticks0 = input_thread_ticks(pid);
@@ -68,7 +56,8 @@ async fn run() {
         share * 100.0
     );
 
-    let count = stream_and_count_states(&input, states, &names, SAMPLES, RATE_HZ).await;
+    let count =
+        stream_and_count_states(&sensor.input, sensor.states, &names, SAMPLES, RATE_HZ).await;
     let report = stop_node(node);
     assert_eq!(count.failures, 0, "publish failures");
     assert_eq!(

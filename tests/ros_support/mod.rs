@@ -431,3 +431,33 @@ pub async fn stream_and_count_states(
         expected,
     }
 }
+
+/// A sensor peer for the node in namespace `ns`: its input publisher and its
+/// `estimated_joint_states` subscription, both matched (polled, 20 s; not ros2-client's wait
+/// futures, tests/ros_discovery.rs).
+pub struct Sensor {
+    pub context: Context,
+    pub node: Node,
+    pub input: Publisher<JointAccelerations>,
+    pub states: Subscription<hodyn::msgs::sensor_msgs::msg::JointState>,
+}
+
+pub async fn matched_sensor(dds: &DdsEnvironment, ns: &str, name: &str) -> Sensor {
+    let (context, mut node) = peer(dds, name);
+    let input =
+        publisher::<JointAccelerations>(&mut node, &format!("{ns}/joint_accelerations"), 1000);
+    let states = subscription(&mut node, &format!("{ns}/estimated_joint_states"));
+    let deadline = Instant::now() + Duration::from_secs(20);
+    assert!(
+        wait_matched(deadline, || input.get_subscription_count(&node) > 0
+            && states.get_publisher_count(&node) > 0)
+        .await,
+        "the node in {ns} did not match within 20 s"
+    );
+    Sensor {
+        context,
+        node,
+        input,
+        states,
+    }
+}
