@@ -56,6 +56,18 @@ class NodeProcess:
         self._log.flush()
         return self.log_path.read_text()
 
+    def log_tail(self, lines: int = 25) -> str:
+        """The last `lines` lines of the log without RustDDS's own info lines and its "No
+        locators" warnings (its writers' reflections to the participant's own built-in readers),
+        which would otherwise fill a failure message at RUST_LOG=info."""
+        kept = [
+            line
+            for line in self.log().splitlines()
+            if not (" rustdds::" in line and (" INFO " in line or "No locators for" in line))
+        ]
+        alive = "running" if self.proc.poll() is None else f"exited {self.proc.returncode}"
+        return f"[{alive}] " + "\n".join(kept[-lines:])
+
     def stop(self, timeout_s: float = 10.0) -> int:
         if self.proc.poll() is None:
             self.proc.send_signal(signal.SIGINT)
@@ -92,6 +104,33 @@ def wait_for(predicate, timeout_s: float, executors=(), step_s: float = 0.05) ->
         if not executors:
             time.sleep(step_s)
     return predicate()
+
+
+# Discovery on loopback (DESIGN.md §6: no multicast, unicast announcements to 127.0.0.1 only).
+# RustDDS 0.15 announces its participant (SPDP) 100 ms after it starts and then only every 10 s
+# (SPDP_PUBLISH_PERIOD in rustdds/src/discovery/discovery.rs); when it first hears a new
+# participant it answers once, right away. Fast DDS announces 5 times in its first ~0.5 s, then
+# every few seconds. So a test creates its rclpy peer and all the peer's endpoints BEFORE it
+# starts the nodes: each node's first announcement then reaches a participant that already
+# listens, and the peer's own announcements reach the nodes as soon as they listen. A peer that
+# comes up after the nodes misses their first announcement and depends on the one-shot answer;
+# when that is lost on a loaded machine the next chance is the nodes' periodic announcement, 10 s
+# after their start (test_node_namespaces, and the catalogue test in a CI run, overran 15 s and
+# 20 s so). The deadline covers one lost exchange: two RustDDS announcement periods (20 s) plus
+# 5 s for endpoint discovery (SEDP).
+DISCOVERY_TIMEOUT_S = 25.0
+
+
+def wait_discovered(status, executors, nodes: dict, timeout_s: float = DISCOVERY_TIMEOUT_S) -> float:
+    """Spins until every count in status() (a dict: endpoint description → match count) is ≥ 1;
+    returns the seconds it took, or fails naming the unmatched endpoints, with each node's state
+    and log tail (nodes: name → NodeProcess)."""
+    started = time.monotonic()
+    if wait_for(lambda: all(n >= 1 for n in status().values()), timeout_s, executors):
+        return time.monotonic() - started
+    unmatched = sorted(name for name, n in status().items() if n < 1)
+    tails = "\n".join(f"--- {name}: {proc.log_tail()}" for name, proc in nodes.items())
+    raise AssertionError(f"not matched after {timeout_s} s: {unmatched}\n{tails}")
 
 
 def call_with_retry(executor, client, request, attempts: int = 10, per_call_s: float = 1.5):

@@ -39,14 +39,15 @@ import pytest
 
 from conftest import REPO_ROOT, run_hodyn
 from node_helpers import (
+    DISCOVERY_TIMEOUT_S,
     FANUC_URDF,
     START_STAMP_NS,
-    NodeProcess,
     by_suffix,
     fanuc_samples,
     measured,
     node_args,
     node_env,
+    NodeProcess,
     prime_until_seen,
     qos,
     read_mcap,
@@ -310,7 +311,7 @@ def test_sigkill_loses_at_most_200_ms_and_recover_makes_the_file_whole(
     try:
         peer = Peer(ns, "kill_peer")
         pub = Publisher(f"{ns}/joint_accelerations", "kill_driver")
-        assert wait_for(pub.matched, 15.0, [pub.executor]), node.log()[-2000:]
+        assert wait_for(pub.matched, DISCOVERY_TIMEOUT_S, [pub.executor]), node.log()[-2000:]
         # 500 Hz, stamps = wall clock at publish: the loss is measured in the data's own time.
         # pub.matched() is our side's view only: a sample the node's reader missed before it
         # matched would be repaired only at the writer's next heartbeat, and the reliable reader
@@ -532,7 +533,7 @@ def test_publisher_gone_and_back_restarts_the_fit_via_the_gap_rule(hodyn_bin, tm
     try:
         peer = Peer(ns, "gap_peer")
         pub = Publisher(f"{ns}/joint_accelerations", "gap_driver")
-        assert wait_for(pub.matched, 15.0, [pub.executor]), node.log()[-2000:]
+        assert wait_for(pub.matched, DISCOVERY_TIMEOUT_S, [pub.executor]), node.log()[-2000:]
         peer.prime(node, pub, t0)
         for stamp, a in first:
             pub.publish(sample(stamp, a))
@@ -552,7 +553,7 @@ def test_publisher_gone_and_back_restarts_the_fit_via_the_gap_rule(hodyn_bin, tm
         # pub2 keeps all 80 samples (keep last 1000), so what the node's reader misses before it
         # has matched pub2 is repaired (within a heartbeat period, well inside the wait below);
         # the peer's readers have been matched since the warm-up.
-        assert wait_for(pub2.matched, 15.0, [pub2.executor]), node.log()[-2000:]
+        assert wait_for(pub2.matched, DISCOVERY_TIMEOUT_S, [pub2.executor]), node.log()[-2000:]
         for stamp, a in second:
             pub2.publish(sample(stamp, a))
             peer.executor.spin_once(timeout_sec=0.002)
@@ -652,7 +653,7 @@ def test_robot_description_change_applies_at_the_next_sample_or_is_rejected(hody
         description = peer.node.create_publisher(String, f"{ns}/robot_description", qos(1, latched=True))
         description.publish(String(data=FANUC_URDF.read_text()))
         pub = Publisher(f"{ns}/joint_accelerations", "desc_driver")
-        assert wait_for(lambda: pub.matched() and description.get_subscription_count() >= 1, 15.0, [pub.executor, peer.executor])
+        assert wait_for(lambda: pub.matched() and description.get_subscription_count() >= 1, DISCOVERY_TIMEOUT_S, [pub.executor, peer.executor])
         assert wait_for(lambda: f"robot model from {ns}/robot_description" in node.log(), 10.0, [peer.executor]), node.log()
         warmup = peer.prime(node, pub, START_STAMP_NS)
 

@@ -12,13 +12,14 @@ from dataclasses import dataclass, field
 import pytest
 
 from node_helpers import (
+    DISCOVERY_TIMEOUT_S,
     FANUC_URDF,
     START_STAMP_NS,
-    NodeProcess,
     fanuc_samples,
     measured,
     node_args,
     node_env,
+    NodeProcess,
     prime_until_seen,
     retry_request,
     wait_for,
@@ -146,7 +147,7 @@ def test_cyclone_peer_topics_and_evaluate(hodyn_bin, tmp_path, cyclone_env):
                 for e in (input_writer, derivs_reader, request_writer, reply_reader)
             )
 
-        assert wait_for(matched, 15.0), f"cyclone peer did not match the node; log:\n{node.log()[-3000:]}"
+        assert wait_for(matched, DISCOVERY_TIMEOUT_S), f"cyclone peer did not match the node; log:\n{node.log()[-3000:]}"
 
         def write(stamp_ns: int, acceleration: float) -> None:
             sec, nanosec = divmod(stamp_ns, 1_000_000_000)

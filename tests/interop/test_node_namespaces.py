@@ -7,8 +7,6 @@ samples (node_helpers: prime until seen)."""
 
 from __future__ import annotations
 
-import time
-
 from node_helpers import (
     FANUC_URDF,
     START_STAMP_NS,
@@ -19,6 +17,7 @@ from node_helpers import (
     node_args,
     node_env,
     prime_until_seen,
+    wait_discovered,
     wait_for,
     warmup_stamp_ns,
     zero_sample,
@@ -36,20 +35,6 @@ def qos(depth: int, latched: bool = False):
     )
 
 
-# Discovery on loopback (DESIGN.md §6: no multicast, unicast announcements to 127.0.0.1 only).
-# RustDDS 0.15 announces its participant (SPDP) 100 ms after it starts and then only every 10 s
-# (SPDP_PUBLISH_PERIOD in rustdds/src/discovery/discovery.rs); when it first hears a new
-# participant it answers once, right away. Fast DDS announces 5 times in its first ~0.5 s, then
-# every few seconds. So the peer below is created BEFORE the nodes: each node's first announcement
-# then reaches a participant that already listens, and the peer's own announcements reach the
-# nodes as soon as they listen; previously the peer came up after the nodes, missed their first
-# announcement, and depended on the single one-shot answer: when that was lost on a loaded machine
-# the next chance was the nodes' periodic announcement, 10 s after their start, and endpoint
-# discovery on top of it overran the old 15 s. The deadline below still covers one lost exchange:
-# two RustDDS announcement periods (20 s) plus 5 s for endpoint discovery (SEDP).
-DISCOVERY_TIMEOUT_S = 25.0
-
-
 def test_two_namespaces_no_cross_talk(hodyn_bin, rclpy_contexts, tmp_path):
     import rclpy
     from hodyn_msgs.msg import AccelerationEnergies, JointAccelerations, JointHigherDerivatives
@@ -61,7 +46,7 @@ def test_two_namespaces_no_cross_talk(hodyn_bin, rclpy_contexts, tmp_path):
     namespaces = ("/robot_a", "/robot_b")
     nodes: dict[str, NodeProcess] = {}
     try:
-        # The peer and all its endpoints first (see DISCOVERY_TIMEOUT_S), then the nodes.
+        # The peer and all its endpoints first, then the nodes (node_helpers: DISCOVERY_TIMEOUT_S).
         context = rclpy_contexts()
         peer = rclpy.create_node("ns_peer", context=context)
         executor = SingleThreadedExecutor(context=context)
@@ -95,7 +80,6 @@ def test_two_namespaces_no_cross_talk(hodyn_bin, rclpy_contexts, tmp_path):
         nodes["/robot_b"] = NodeProcess(
             hodyn_bin, node_args("/robot_b", {"input.qos": "reliable"}), tmp_path / "b.log", node_env()
         )
-        started = time.monotonic()
 
         def discovery_status() -> dict:
             return {
@@ -104,14 +88,8 @@ def test_two_namespaces_no_cross_talk(hodyn_bin, rclpy_contexts, tmp_path):
                 **{f"{ns}/joint_higher_derivatives publishers": peer.count_publishers(f"{ns}/joint_higher_derivatives") for ns in nodes},
             }
 
-        def matched() -> bool:
-            return all(count >= 1 for count in discovery_status().values())
-
-        assert wait_for(matched, DISCOVERY_TIMEOUT_S, [executor]), (
-            discovery_status(),
-            nodes["/robot_a"].log()[-2000:] + nodes["/robot_b"].log()[-2000:],
-        )
-        print(f"discovery of both nodes: {time.monotonic() - started:.2f} s after they started")
+        took_s = wait_discovered(discovery_status, [executor], nodes)
+        print(f"discovery of both nodes: {took_s:.2f} s after they started")
         # The latched description reaches node A before its first sample (bounded generously:
         # a transient-local repair on a loaded 2-core machine).
         assert wait_for(lambda: "robot model from" in nodes["/robot_a"].log(), 15.0, [executor]), nodes["/robot_a"].log()

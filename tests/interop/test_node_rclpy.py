@@ -13,9 +13,9 @@ import pytest
 
 from conftest import run_hodyn
 from node_helpers import (
+    DISCOVERY_TIMEOUT_S,
     FANUC_URDF,
     START_STAMP_NS,
-    NodeProcess,
     by_suffix,
     call_with_retry,
     fanuc_samples,
@@ -23,6 +23,7 @@ from node_helpers import (
     measured,
     node_args,
     node_env,
+    NodeProcess,
     prime_until_seen,
     read_mcap,
     retry_future,
@@ -110,7 +111,7 @@ def test_topics_services_parameters_graph_and_replay(live_node, rclpy_contexts, 
             peer.count_publishers(f"{NS}/{t}") >= 1 for t in OUTPUT_TOPICS
         )
 
-    assert wait_for(matched, 15.0, [executor]), f"node not discovered; log:\n{node_proc.log()[-3000:]}"
+    assert wait_for(matched, DISCOVERY_TIMEOUT_S, [executor]), f"node not discovered; log:\n{node_proc.log()[-3000:]}"
     # That is our side's view only: the node's volatile output writers may not have matched our
     # readers yet (their first outputs would never reach us). Warm up until every output topic
     # has delivered; the recording (and so the replay below) holds the warm-up too.

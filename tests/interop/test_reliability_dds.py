@@ -25,6 +25,7 @@ from node_helpers import (
     node_args,
     node_env,
     prime_until_seen,
+    wait_discovered,
     wait_for,
     warmup_stamp_ns,
     zero_sample,
@@ -233,17 +234,16 @@ def test_bad_input_catalogue_over_dds(hodyn_bin, rclpy_contexts, tmp_path):
     from hodyn_msgs.msg import JointAccelerations
 
     params = {"robot_description_file": str(TWO_TR_URDF), "input.qos": "reliable"}
-    nodes = {
-        ns: NodeProcess(hodyn_bin, node_args(ns, params), tmp_path / f"{ns[1:]}.log", node_env(RUST_LOG="info"))
-        for ns in ("/clean", "/dirty")
-    }
+    namespaces = ("/clean", "/dirty")
+    nodes: dict[str, NodeProcess] = {}
     try:
+        # The peer and all its endpoints first, then the nodes (node_helpers: DISCOVERY_TIMEOUT_S).
         context = rclpy_contexts()
         peer = rclpy.create_node("catalogue_peer", context=context)
         executor = SingleThreadedExecutor(context=context)
         executor.add_node(peer)
-        received = {ns: {t: [] for t in OUTPUT_TOPICS} for ns in nodes}
-        for ns in nodes:
+        received = {ns: {t: [] for t in OUTPUT_TOPICS} for ns in namespaces}
+        for ns in namespaces:
             for topic, (module, name) in OUTPUT_TOPICS.items():
                 peer.create_subscription(
                     msg_class(module, name),
@@ -253,15 +253,23 @@ def test_bad_input_catalogue_over_dds(hodyn_bin, rclpy_contexts, tmp_path):
                 )
         diagnostics = Diagnostics(peer)
         publishers = {
-            ns: peer.create_publisher(JointAccelerations, f"{ns}/joint_accelerations", reliable(5000)) for ns in nodes
+            ns: peer.create_publisher(JointAccelerations, f"{ns}/joint_accelerations", reliable(5000))
+            for ns in namespaces
         }
-
-        def matched() -> bool:
-            return all(p.get_subscription_count() >= 1 for p in publishers.values()) and all(
-                peer.count_publishers(f"{ns}/{t}") >= 1 for ns in nodes for t in OUTPUT_TOPICS
+        executor.spin_once(timeout_sec=0.05)
+        for ns in namespaces:
+            nodes[ns] = NodeProcess(
+                hodyn_bin, node_args(ns, params), tmp_path / f"{ns[1:]}.log", node_env(RUST_LOG="info")
             )
 
-        assert wait_for(matched, 20.0, [executor]), {ns: n.log()[-2000:] for ns, n in nodes.items()}
+        def discovery_status() -> dict[str, int]:
+            return {
+                **{f"{ns}/joint_accelerations subscribers": p.get_subscription_count() for ns, p in publishers.items()},
+                **{f"{ns}/{t} publishers": peer.count_publishers(f"{ns}/{t}") for ns in namespaces for t in OUTPUT_TOPICS},
+            }
+
+        took_s = wait_discovered(discovery_status, [executor], nodes)
+        print(f"catalogue: both nodes discovered {took_s:.2f} s after they started")
         # That is our side's match only: warm up both nodes alike until every output topic of
         # each has delivered (node_helpers: prime until seen), so that no first output is missed.
         warmup = prime_until_seen(
@@ -364,10 +372,9 @@ def test_burst_of_100k_samples_best_effort(hodyn_bin, rclpy_contexts, tmp_path):
     from hodyn_msgs.srv import Evaluate
 
     ns = "/burst"
-    node = NodeProcess(
-        hodyn_bin, node_args(ns, {"robot_description_file": str(TWO_TR_URDF)}), tmp_path / "burst.log", node_env()
-    )
+    node = None
     try:
+        # The peer and its endpoints first, then the node (node_helpers: DISCOVERY_TIMEOUT_S).
         context = rclpy_contexts()
         peer = rclpy.create_node("burst_peer", context=context)
         executor = SingleThreadedExecutor(context=context)
@@ -381,7 +388,11 @@ def test_burst_of_100k_samples_best_effort(hodyn_bin, rclpy_contexts, tmp_path):
             qos_profile_sensor_data,
         )
         publisher = peer.create_publisher(JointAccelerations, f"{ns}/joint_accelerations", qos_profile_sensor_data)
-        assert wait_for(lambda: publisher.get_subscription_count() >= 1, 20.0, [executor]), node.log()[-2000:]
+        executor.spin_once(timeout_sec=0.05)
+        node = NodeProcess(
+            hodyn_bin, node_args(ns, {"robot_description_file": str(TWO_TR_URDF)}), tmp_path / "burst.log", node_env()
+        )
+        wait_discovered(lambda: {f"{ns}/joint_accelerations subscribers": publisher.get_subscription_count()}, [executor], {ns: node})
         count = 100_000
         spacing_ns = 1_000_000_000 // count
         # Serialized beforehand so the publishing loop is as fast as rclpy allows.
@@ -447,7 +458,7 @@ def test_burst_of_100k_samples_best_effort(hodyn_bin, rclpy_contexts, tmp_path):
             f"({count + warmup - received} lost, best effort), RSS {rss_before} → {rss_after} kB (peak {peak} kB)"
         )
     finally:
-        code = node.stop()
+        code = node.stop() if node is not None else None
     assert code == 0, node.log()[-3000:]
 
 
@@ -480,14 +491,9 @@ def test_an_empty_payload_does_not_stop_the_input(hodyn_bin, rclpy_contexts, tmp
     ]
     for case, qos_name, qos in cases:
         ns = f"/empty_{case}"
-        node = NodeProcess(
-            hodyn_bin,
-            node_args(ns, {"robot_description_file": str(TWO_TR_URDF), "input.qos": qos_name}),
-            tmp_path / f"{case}.log",
-            # The default filter plus RustDDS's reader warnings (the skipped DATA's).
-            node_env(RUST_LOG="error,hodyn=warn,ros2_client::rosout=info,rustdds::rtps::reader=warn"),
-        )
+        node = None
         try:
+            # The peer and its endpoints first, then the node (node_helpers: DISCOVERY_TIMEOUT_S).
             context = rclpy_contexts()
             peer = rclpy.create_node(f"empty_peer_{case}", context=context)
             executor = SingleThreadedExecutor(context=context)
@@ -495,12 +501,22 @@ def test_an_empty_payload_does_not_stop_the_input(hodyn_bin, rclpy_contexts, tmp
             derivs = []
             peer.create_subscription(JointHigherDerivatives, f"{ns}/joint_higher_derivatives", derivs.append, reliable(1000))
             publisher = peer.create_publisher(JointAccelerations, f"{ns}/joint_accelerations", qos)
-            assert wait_for(
-                lambda: publisher.get_subscription_count() >= 1
-                and peer.count_publishers(f"{ns}/joint_higher_derivatives") >= 1,
-                20.0,
+            executor.spin_once(timeout_sec=0.05)
+            node = NodeProcess(
+                hodyn_bin,
+                node_args(ns, {"robot_description_file": str(TWO_TR_URDF), "input.qos": qos_name}),
+                tmp_path / f"{case}.log",
+                # The default filter plus RustDDS's reader warnings (the skipped DATA's).
+                node_env(RUST_LOG="error,hodyn=warn,ros2_client::rosout=info,rustdds::rtps::reader=warn"),
+            )
+            wait_discovered(
+                lambda: {
+                    f"{ns}/joint_accelerations subscribers": publisher.get_subscription_count(),
+                    f"{ns}/joint_higher_derivatives publishers": peer.count_publishers(f"{ns}/joint_higher_derivatives"),
+                },
                 [executor],
-            ), node.log()[-2000:]
+                {ns: node},
+            )
             # That is our side's match only. A sample sent before the node's reader has matched
             # this writer is dropped by DDS, never seen by hodyn: for good with best effort, and
             # with the keep-last-5 reliable writer too once 5 newer ones have pushed it out of the
@@ -524,7 +540,7 @@ def test_an_empty_payload_does_not_stop_the_input(hodyn_bin, rclpy_contexts, tmp
             results[case] = len(measured(derivs, START_NS))
             assert node.proc.poll() is None, node.log()[-3000:]
         finally:
-            code = node.stop()
+            code = node.stop() if node is not None else None
         assert code == 0, node.log()[-3000:]
         skipped[case] = node.log_path.read_text().count("Skipping DATA that cannot be a sample")
     expected = GAP_AT - 1

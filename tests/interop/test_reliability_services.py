@@ -15,7 +15,7 @@ import time
 
 import pytest
 
-from node_helpers import NodeProcess, call_with_retry, node_args, node_env, wait_for
+from node_helpers import NodeProcess, call_with_retry, node_args, node_env, wait_discovered, wait_for
 from test_reliability_dds import (
     JOINTS,
     PERIOD_NS,
@@ -68,11 +68,16 @@ def peer_with_samples(rclpy_contexts, node: NodeProcess, name: str):
         "get_segments": peer.create_client(GetSegments, f"{NS}/hodyn/get_segments"),
         "reset": peer.create_client(Reset, f"{NS}/hodyn/reset"),
     }
-    assert wait_for(
-        lambda: publisher.get_subscription_count() >= 1 and peer.count_publishers(f"{NS}/joint_higher_derivatives") >= 1,
-        20.0,
+    # The node started first, so it answers this peer's first announcement once; when that is
+    # lost the next chance is its 10 s periodic one (node_helpers: DISCOVERY_TIMEOUT_S).
+    wait_discovered(
+        lambda: {
+            f"{NS}/joint_accelerations subscribers": publisher.get_subscription_count(),
+            f"{NS}/joint_higher_derivatives publishers": peer.count_publishers(f"{NS}/joint_higher_derivatives"),
+        },
         [executor],
-    ), node.log()[-2000:]
+        {NS: node},
+    )
     # That is our side's view of the match only, which is enough for the input here: our writer
     # and the node's reader are both reliable, and the writer keeps all SAMPLES (keep last 1000),
     # so whatever the node's reader misses before it has matched is repaired.
