@@ -49,7 +49,27 @@ enum Command {
     Plot(cli::plot::PlotArgs),
 }
 
+/// Blocks of 4 MiB and more (an 80 MB service request being reassembled and decoded, its
+/// growing buffers) come from mmap and go back to the OS when freed. glibc's default is a
+/// dynamic threshold: after such a block is freed it rises to that size (up to 32 MiB) and the
+/// heap may keep twice that unreturned, so the node's RSS after a 10⁷-stamp request varied by
+/// ~40 MB from round to round (README "Service requests"). A fixed threshold turns that off;
+/// smaller allocations (every per-sample one, the 1 MiB recording chunks) are unchanged.
+#[cfg(all(target_os = "linux", target_env = "gnu"))]
+fn return_large_blocks_to_the_os() -> bool {
+    const MMAP_THRESHOLD_BYTES: libc::c_int = 4 << 20;
+    // SAFETY: mallopt only sets an allocator parameter; it runs first in main, before any
+    // other thread exists, and takes no pointers.
+    unsafe { libc::mallopt(libc::M_MMAP_THRESHOLD, MMAP_THRESHOLD_BYTES) == 1 }
+}
+
+#[cfg(not(all(target_os = "linux", target_env = "gnu")))]
+fn return_large_blocks_to_the_os() -> bool {
+    false
+}
+
 fn main() -> ExitCode {
+    let fixed_mmap_threshold = return_large_blocks_to_the_os();
     tracing_subscriber::fmt()
         // Without RUST_LOG: errors, hodyn's own warnings (e.g. a truncated recording), the live
         // node's own log lines (ros2-client's rosout target), and not RustDDS's spurious
@@ -72,6 +92,7 @@ fn main() -> ExitCode {
     // One line per run at debug level: `RUST_LOG=hodyn=debug` shows it for every subcommand.
     tracing::debug!(
         version = env!("CARGO_PKG_VERSION"),
+        fixed_mmap_threshold,
         "hodyn {}: starting",
         std::env::args().nth(1).unwrap_or_default()
     );
