@@ -51,6 +51,7 @@ from node_helpers import (
     prime_until_seen,
     qos,
     read_mcap,
+    wait_discovered,
     wait_for,
     warmup_stamp_ns,
 )
@@ -238,11 +239,14 @@ def connect(node, ns: str, name: str, measured_start_ns: int) -> tuple[Peer, Pub
     samples sent to prove it (Peer.prime) before a measured stream from measured_start_ns."""
     peer = Peer(ns, f"{name}_peer")
     pub = Publisher(f"{ns}/joint_accelerations", f"{name}_driver")
-    assert wait_for(
-        lambda: pub.matched() and peer.node.count_publishers(f"{ns}/higher_order_torques") >= 1,
-        15.0,
+    wait_discovered(
+        lambda: {
+            f"{ns}/joint_accelerations subscribers": pub.publisher.get_subscription_count(),
+            f"{ns}/higher_order_torques publishers": peer.node.count_publishers(f"{ns}/higher_order_torques"),
+        },
         [pub.executor, peer.executor],
-    ), node.log()[-2000:]
+        {ns: node},
+    )
     warmup = peer.prime(node, pub, measured_start_ns)
     return peer, pub, warmup
 
