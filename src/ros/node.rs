@@ -249,6 +249,43 @@ pub fn service_mapping(parameter: &str, rmw_implementation: Option<&str>) -> Ser
     }
 }
 
+/// The robot model's (source, URDF text) from `robot_description_file` or the
+/// `robot_description` parameter; None when neither is set (the latched topic may bring one).
+fn startup_model_text(config: &HodynConfig) -> Result<Option<(String, String)>, NodeError> {
+    if !config.robot_description_file.is_empty() {
+        let text = std::fs::read_to_string(&config.robot_description_file).map_err(|e| {
+            NodeError::Model(format!(
+                "{}: cannot read: {e}",
+                config.robot_description_file
+            ))
+        })?;
+        Ok(Some((config.robot_description_file.clone(), text)))
+    } else if !config.robot_description.is_empty() {
+        Ok(Some((
+            "parameter robot_description".into(),
+            config.robot_description.clone(),
+        )))
+    } else {
+        Ok(None)
+    }
+}
+
+/// The processing core for the configuration, on the model from (source, URDF text) if any.
+fn build_core(
+    factory: &CoreFactory,
+    config: &HodynConfig,
+    text: Option<&(String, String)>,
+) -> Result<Box<dyn Core>, NodeError> {
+    let model = match text {
+        Some((source, urdf)) => Some(
+            model_from_urdf(urdf, config)
+                .map_err(|e| NodeError::Model(format!("{source}: {e}")))?,
+        ),
+        None => None,
+    };
+    factory(config, model).map_err(NodeError::Core)
+}
+
 /// Builds the robot model from URDF text with the configuration's joints and gravity.
 pub fn model_from_urdf(urdf: &str, config: &HodynConfig) -> Result<Model, String> {
     let model_config = ModelConfig {
@@ -403,6 +440,16 @@ pub async fn run(
         tracing::info!("cpu_affinity: the node's threads run on CPUs {cpu_affinity:?}");
     }
 
+    // The robot model from the file or the parameter, and the core built on it, before any DDS
+    // entity exists: a bad path or URDF is then one clear error, not one after the
+    // participant's shutdown messages.
+    let model_text = startup_model_text(&config)?;
+    let core = match &model_text {
+        Some(text) => Some(build_core(&factory, &config, Some(text))?),
+        None => None,
+    };
+    let model_source = model_text.as_ref().map(|(source, _)| source.clone());
+
     let context = options.dds.new_context()?;
     let mut node: Node = context
         .new_node(
@@ -548,23 +595,8 @@ pub async fn run(
         rcl::DescribeParametersResponse
     );
 
-    // The robot model: file, parameter, or the latched topic (whichever comes first: a
-    // description that arrives after the first sample is too late for this run).
-    let mut model_text: Option<(String, String)> = None;
-    if !config.robot_description_file.is_empty() {
-        let text = std::fs::read_to_string(&config.robot_description_file).map_err(|e| {
-            NodeError::Model(format!(
-                "{}: cannot read: {e}",
-                config.robot_description_file
-            ))
-        })?;
-        model_text = Some((config.robot_description_file.clone(), text));
-    } else if !config.robot_description.is_empty() {
-        model_text = Some((
-            "parameter robot_description".into(),
-            config.robot_description.clone(),
-        ));
-    }
+    // Without a model from the file or the parameter: the latched topic (whichever comes first:
+    // a description that arrives after the first sample is too late for this run).
     let description_topic = resolver.resolve(topics::ROBOT_DESCRIPTION);
     let description_sub = if model_text.is_none() {
         let t = topic!(topics::ROBOT_DESCRIPTION, RosString, &dds::latched_qos());
@@ -628,7 +660,7 @@ pub async fn run(
         .is_some_and(|r| r.stats().failure().is_some());
     let (to_node, mut from_input) = tokio::sync::mpsc::unbounded_channel::<FromInput>();
     let state = Arc::new(Mutex::new(Processing {
-        core: None,
+        core,
         config,
         model_text,
         factory,
@@ -646,18 +678,8 @@ pub async fn run(
         input_topic_name: input_topic_name.clone(),
         to_node: to_node.clone(),
     }));
-    {
-        let mut st = lock(&state);
-        if st.model_text.is_some() {
-            st.ensure_core()?;
-            let source = st.model_text.as_ref().map(|(s, _)| s.clone());
-            rosout!(
-                node,
-                LogLevel::Info,
-                "robot model from {}",
-                source.unwrap_or_default()
-            );
-        }
+    if let Some(source) = model_source {
+        rosout!(node, LogLevel::Info, "robot model from {source}");
     }
     let input_handle = InputHandle::start(input_path, input, Arc::clone(&state), to_node)?;
 
@@ -1047,14 +1069,7 @@ impl Processing {
     }
 
     fn build_core(&self, text: Option<&(String, String)>) -> Result<Box<dyn Core>, NodeError> {
-        let model = match text {
-            Some((source, urdf)) => Some(
-                model_from_urdf(urdf, &self.config)
-                    .map_err(|e| NodeError::Model(format!("{source}: {e}")))?,
-            ),
-            None => None,
-        };
-        (self.factory)(&self.config, model).map_err(NodeError::Core)
+        build_core(&self.factory, &self.config, text)
     }
 
     /// Builds the core on first use (spline-only when no model has arrived by then).

@@ -57,14 +57,9 @@ class NodeProcess:
         return self.log_path.read_text()
 
     def log_tail(self, lines: int = 25) -> str:
-        """The last `lines` lines of the log without RustDDS's own info lines and its "No
-        locators" warnings (its writers' reflections to the participant's own built-in readers),
-        which would otherwise fill a failure message at RUST_LOG=info."""
-        kept = [
-            line
-            for line in self.log().splitlines()
-            if not (" rustdds::" in line and (" INFO " in line or "No locators for" in line))
-        ]
+        """The last `lines` lines of the log, without RustDDS's own info lines (which would
+        otherwise fill a failure message at RUST_LOG=info), after the node's state."""
+        kept = [line for line in self.log().splitlines() if not (" rustdds::" in line and " INFO " in line)]
         alive = "running" if self.proc.poll() is None else f"exited {self.proc.returncode}"
         return f"[{alive}] " + "\n".join(kept[-lines:])
 
