@@ -24,8 +24,8 @@ use std::thread::JoinHandle;
 
 use super::BagError;
 use super::reader::ChannelInfo;
-use super::schema::{self, QosProfile};
-use super::writer::BagWriter;
+use super::schema::QosProfile;
+use super::writer::{BagWriter, TopicSpec};
 use crate::msgs::{self, RosMessage};
 
 /// Batches in existence (being filled, queued, being written). Four keep both threads busy
@@ -39,16 +39,6 @@ pub const BATCH_BYTES: usize = 128 * 1024;
 
 /// See [`BATCH_BYTES`].
 pub const BATCH_RECORDS: usize = 1024;
-
-/// A topic as the writer thread registers it (the arguments of `BagWriter::register`).
-struct TopicSpec {
-    topic: String,
-    type_name: String,
-    /// (encoding, data).
-    schema: Option<(String, Vec<u8>)>,
-    message_encoding: String,
-    metadata: BTreeMap<String, String>,
-}
 
 enum Record {
     Topic(Box<TopicSpec>),
@@ -144,12 +134,7 @@ impl<W: Write + Seek + Send + 'static> ThreadedBagWriter<W> {
         topic: &str,
         qos: &QosProfile,
     ) -> Result<(), BagError> {
-        self.add_topic_raw(
-            topic,
-            T::TYPE_NAME,
-            T::SCHEMA_TEXT,
-            &schema::channel_metadata::<T>(qos),
-        )
+        self.register(TopicSpec::of::<T>(topic, qos))
     }
 
     /// As [`BagWriter::add_topic_raw`].
@@ -160,31 +145,12 @@ impl<W: Write + Seek + Send + 'static> ThreadedBagWriter<W> {
         schema_text: &str,
         metadata: &BTreeMap<String, String>,
     ) -> Result<(), BagError> {
-        let schema = Some((
-            schema::SCHEMA_ENCODING.to_string(),
-            schema_text.as_bytes().to_vec(),
-        ));
-        self.register(TopicSpec {
-            topic: topic.to_string(),
-            type_name: type_name.to_string(),
-            schema,
-            message_encoding: schema::MESSAGE_ENCODING.to_string(),
-            metadata: metadata.clone(),
-        })
+        self.register(TopicSpec::raw(topic, type_name, schema_text, metadata))
     }
 
     /// As [`BagWriter::add_topic_like`].
     pub fn add_topic_like(&mut self, channel: &ChannelInfo) -> Result<(), BagError> {
-        self.register(TopicSpec {
-            topic: channel.topic.clone(),
-            type_name: channel.schema_name().to_string(),
-            schema: channel
-                .schema
-                .as_ref()
-                .map(|s| (s.encoding.clone(), s.data.clone())),
-            message_encoding: channel.message_encoding.clone(),
-            metadata: channel.metadata.clone(),
-        })
+        self.register(TopicSpec::like(channel))
     }
 
     /// Checks the topic as `BagWriter::register` does (same type: no-op; another: error) and
@@ -362,16 +328,7 @@ fn write_loop<W: Write + Seek>(
         for record in batch.records.drain(..) {
             match record {
                 Record::Topic(spec) => {
-                    let spec = *spec;
-                    writer.register(
-                        &spec.topic,
-                        &spec.type_name,
-                        spec.schema
-                            .as_ref()
-                            .map(|(e, d)| (e.as_str(), d.as_slice())),
-                        &spec.message_encoding,
-                        &spec.metadata,
-                    )?;
+                    writer.register(&spec)?;
                     topic_names.push(spec.topic);
                 }
                 Record::Message {

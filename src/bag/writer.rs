@@ -112,12 +112,7 @@ impl<W: Write + Seek> BagWriter<W> {
         topic: &str,
         qos: &QosProfile,
     ) -> Result<(), BagError> {
-        self.add_topic_raw(
-            topic,
-            T::TYPE_NAME,
-            T::SCHEMA_TEXT,
-            &schema::channel_metadata::<T>(qos),
-        )
+        self.register(&TopicSpec::of::<T>(topic, qos))
     }
 
     /// Adds a topic whose type is known only by name, schema text and channel metadata (e.g.
@@ -129,42 +124,27 @@ impl<W: Write + Seek> BagWriter<W> {
         schema_text: &str,
         metadata: &BTreeMap<String, String>,
     ) -> Result<(), BagError> {
-        let schema = (schema::SCHEMA_ENCODING, schema_text.as_bytes());
-        self.register(
-            topic,
-            type_name,
-            Some(schema),
-            schema::MESSAGE_ENCODING,
-            metadata,
-        )
+        self.register(&TopicSpec::raw(topic, type_name, schema_text, metadata))
     }
 
     /// Adds a topic with the schema, encodings and metadata of a channel read from another
     /// file (e.g. to copy a recording's inputs into a replay's output).
     pub fn add_topic_like(&mut self, channel: &ChannelInfo) -> Result<(), BagError> {
-        let schema = channel
-            .schema
-            .as_ref()
-            .map(|s| (s.encoding.as_str(), s.data.as_slice()));
-        self.register(
-            &channel.topic,
-            channel.schema_name(),
-            schema,
-            &channel.message_encoding,
-            &channel.metadata,
-        )
+        self.register(&TopicSpec::like(channel))
     }
 
-    /// Adds schema and channel unless the topic exists; `schema` is (encoding, data), named
-    /// `type_name`. (Also called by the writer thread of [`super::threaded`].)
-    pub(super) fn register(
-        &mut self,
-        topic: &str,
-        type_name: &str,
-        schema: Option<(&str, &[u8])>,
-        message_encoding: &str,
-        metadata: &BTreeMap<String, String>,
-    ) -> Result<(), BagError> {
+    /// Adds schema and channel unless the topic exists. (Also called by the writer thread of
+    /// [`super::threaded`].)
+    pub(super) fn register(&mut self, spec: &TopicSpec) -> Result<(), BagError> {
+        let TopicSpec {
+            topic,
+            type_name,
+            schema,
+            message_encoding,
+            metadata,
+        } = spec;
+        let (topic, type_name) = (topic.as_str(), type_name.as_str());
+        let schema = schema.as_ref().map(|(e, d)| (e.as_str(), d.as_slice()));
         if let Some(existing) = self.topics.get(topic) {
             if existing.type_name == type_name {
                 return Ok(());
@@ -297,4 +277,60 @@ fn write_message<W: Write + Seek>(
             context: format!("{name}: writing a message on {topic}"),
             cause,
         })
+}
+
+/// A topic to register, as `add_topic`, `add_topic_raw` and `add_topic_like` of both writers
+/// describe it (the threaded writer sends it to its thread).
+pub(super) struct TopicSpec {
+    pub(super) topic: String,
+    pub(super) type_name: String,
+    /// (encoding, data).
+    pub(super) schema: Option<(String, Vec<u8>)>,
+    pub(super) message_encoding: String,
+    pub(super) metadata: BTreeMap<String, String>,
+}
+
+impl TopicSpec {
+    /// Messages of type `T` (its schema text, ROS 2 CDR), offered with `qos`.
+    pub(super) fn of<T: RosMessage>(topic: &str, qos: &QosProfile) -> Self {
+        Self::raw(
+            topic,
+            T::TYPE_NAME,
+            T::SCHEMA_TEXT,
+            &schema::channel_metadata::<T>(qos),
+        )
+    }
+
+    /// A ROS 2 CDR type known by name, schema text and channel metadata.
+    pub(super) fn raw(
+        topic: &str,
+        type_name: &str,
+        schema_text: &str,
+        metadata: &BTreeMap<String, String>,
+    ) -> Self {
+        Self {
+            topic: topic.to_string(),
+            type_name: type_name.to_string(),
+            schema: Some((
+                schema::SCHEMA_ENCODING.to_string(),
+                schema_text.as_bytes().to_vec(),
+            )),
+            message_encoding: schema::MESSAGE_ENCODING.to_string(),
+            metadata: metadata.clone(),
+        }
+    }
+
+    /// The schema, encodings and metadata of a channel read from another file.
+    pub(super) fn like(channel: &ChannelInfo) -> Self {
+        Self {
+            topic: channel.topic.clone(),
+            type_name: channel.schema_name().to_string(),
+            schema: channel
+                .schema
+                .as_ref()
+                .map(|s| (s.encoding.clone(), s.data.clone())),
+            message_encoding: channel.message_encoding.clone(),
+            metadata: channel.metadata.clone(),
+        }
+    }
 }
