@@ -6,6 +6,8 @@
 //!
 //! The live-node half of the catalogue is `tests/interop/test_reliability_dds.py`.
 
+mod cli_support;
+
 mod pipeline_support;
 
 use std::collections::BTreeMap;
@@ -30,9 +32,7 @@ const GAP_AT: usize = 60;
 const GAP_SHIFT_NS: i64 = 2_000_000_000;
 
 fn tmp(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("hodyn-reliability-replay-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
-    dir.join(name)
+    cli_support::tmp("reliability-replay", name)
 }
 
 /// The clean stream: the 2TR motion (101 samples, 50 Hz) with a real 2 s gap.

@@ -3,16 +3,14 @@
 //! and the expected outputs agree with the synthetic truth (spline error bounds of issue 2, 2TR
 //! closed forms of DESIGN.md §2).
 
+mod cli_support;
+
+use cli_support::hodyn;
 use std::path::{Path, PathBuf};
-use std::process::Command;
 
 use hodyn::bag::BagReader;
 use hodyn::msgs::hodyn_msgs::msg::{HigherOrderTorques, JointHigherDerivatives};
 use hodyn::synth::{Derivatives, Scenario};
-
-fn bin() -> &'static str {
-    env!("CARGO_BIN_EXE_hodyn")
-}
 
 fn repo() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR"))
@@ -34,17 +32,7 @@ fn manifest() -> Vec<(String, String)> {
 }
 
 fn tmp(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("hodyn-replay-bags-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
-    dir.join(name)
-}
-
-fn hodyn(args: &[&str]) -> std::process::Output {
-    Command::new(bin())
-        .args(args)
-        .current_dir(repo())
-        .output()
-        .unwrap()
+    cli_support::tmp("replay-bags", name)
 }
 
 fn replay(input: &str, config: &str, out: &Path, extra: &[&str]) -> std::process::Output {

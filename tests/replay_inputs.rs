@@ -1,8 +1,10 @@
 //! `hodyn replay` on recordings hodyn did not write: other topics and types, several input
 //! topics, undecodable payloads (counted as `malformed_cdr`, never fatal), a truncated file.
 
+mod cli_support;
+
+use cli_support::hodyn;
 use std::path::{Path, PathBuf};
-use std::process::Command;
 
 use hodyn::bag::{BagReader, BagWriter, QosProfile};
 use hodyn::msgs::builtin_interfaces::msg::Time;
@@ -12,17 +14,7 @@ use hodyn::msgs::{RosMessage, encode_cdr};
 use hodyn::synth::Scenario;
 
 fn tmp(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("hodyn-replay-inputs-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
-    dir.join(name)
-}
-
-fn hodyn(args: &[&str]) -> std::process::Output {
-    Command::new(env!("CARGO_BIN_EXE_hodyn"))
-        .args(args)
-        .current_dir(env!("CARGO_MANIFEST_DIR"))
-        .output()
-        .unwrap()
+    cli_support::tmp("replay-inputs", name)
 }
 
 fn samples() -> Vec<JointAccelerations> {

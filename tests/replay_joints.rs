@@ -2,24 +2,16 @@
 //! one line naming both sets of joints and what to do), not a silent run with no outputs.
 //! When some joints match, the per-sample rejection rules apply unchanged (exit 0).
 
+mod cli_support;
+
+use cli_support::hodyn;
 use std::path::PathBuf;
-use std::process::Command;
 
 use hodyn::bag::{BagReader, BagWriter, QosProfile};
 use hodyn::msgs::hodyn_msgs::msg::JointAccelerations;
 
 fn tmp(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("hodyn-replay-joints-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
-    dir.join(name)
-}
-
-fn hodyn(args: &[&str]) -> std::process::Output {
-    Command::new(env!("CARGO_BIN_EXE_hodyn"))
-        .args(args)
-        .current_dir(env!("CARGO_MANIFEST_DIR"))
-        .output()
-        .unwrap()
+    cli_support::tmp("replay-joints", name)
 }
 
 #[test]

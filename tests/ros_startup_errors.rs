@@ -3,6 +3,7 @@
 //! 2), before any DDS entity exists: nothing else on stderr, even at RUST_LOG=warn (before, the
 //! participant's creation and shutdown warnings and errors came first).
 
+mod cli_support;
 mod ros_support;
 
 use std::process::Command;
@@ -30,8 +31,7 @@ fn serve_with_model_file(path: &str) -> (Option<i32>, String) {
 
 #[test]
 fn an_unreadable_model_file_is_one_line_naming_it() {
-    let dir = test_dir("unreadable");
-    let missing = dir.join("no_such_robot.urdf");
+    let missing = cli_support::tmp("ros-startup-errors", "no_such_robot.urdf");
     let (code, stderr) = serve_with_model_file(&missing.to_string_lossy());
     assert_eq!(code, Some(2), "{stderr}");
     let lines: Vec<&str> = stderr.lines().collect();
@@ -47,8 +47,7 @@ fn an_unreadable_model_file_is_one_line_naming_it() {
 
 #[test]
 fn a_urdf_without_a_model_is_one_line_naming_file_and_joint() {
-    let dir = test_dir("bad_urdf");
-    let path = dir.join("dangling_child.urdf");
+    let path = cli_support::tmp("ros-startup-errors", "dangling_child.urdf");
     std::fs::write(
         &path,
         r#"<robot name="r"><link name="base"/><joint name="j1" type="revolute"><parent link="base"/><child link="arm"/><axis xyz="0 0 1"/><limit effort="1" velocity="1"/></joint></robot>"#,
@@ -63,13 +62,4 @@ fn a_urdf_without_a_model_is_one_line_naming_file_and_joint() {
             && lines[0].contains("j1"),
         "{stderr}"
     );
-}
-
-/// A fresh directory of this test under the target's temporary dir.
-fn test_dir(name: &str) -> std::path::PathBuf {
-    let dir = std::path::Path::new(env!("CARGO_TARGET_TMPDIR"))
-        .join(format!("ros_startup_errors_{name}_{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).expect("temporary dir");
-    dir
 }
