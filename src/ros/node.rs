@@ -729,58 +729,52 @@ pub async fn run(
             },
             req = evaluate_stream.next() => {
                 if let Some(Ok((id, req))) = req {
-                    let resp = {
-                        let mut st = lock(&state);
-                        match st.ensure_core() {
-                            Ok(()) => st.core.as_ref().map(|c| c.evaluate(&req)),
-                            Err(e) => {
-                                fatal = Some(e);
-                                break;
+                    // The lock ends with this statement, before the reply is sent.
+                    let answered = lock(&state).with_core(|c| c.evaluate(&req));
+                    match answered {
+                        Ok(resp) => {
+                            if let Err(e) = evaluate.send_response(id, resp) {
+                                rosout!(node, LogLevel::Warn, "~/evaluate: reply failed: {e:?}");
                             }
                         }
-                    };
-                    if let Some(resp) = resp {
-                        if let Err(e) = evaluate.send_response(id, resp) {
-                            rosout!(node, LogLevel::Warn, "~/evaluate: reply failed: {e:?}");
+                        Err(e) => {
+                            fatal = Some(e);
+                            break;
                         }
                     }
                 }
             }
             req = get_segments_stream.next() => {
                 if let Some(Ok((id, req))) = req {
-                    let resp = {
-                        let mut st = lock(&state);
-                        match st.ensure_core() {
-                            Ok(()) => st.core.as_ref().map(|c| c.get_segments(&req)),
-                            Err(e) => {
-                                fatal = Some(e);
-                                break;
+                    // The lock ends with this statement, before the reply is sent.
+                    let answered = lock(&state).with_core(|c| c.get_segments(&req));
+                    match answered {
+                        Ok(resp) => {
+                            if let Err(e) = get_segments.send_response(id, resp) {
+                                rosout!(node, LogLevel::Warn, "~/get_segments: reply failed: {e:?}");
                             }
                         }
-                    };
-                    if let Some(resp) = resp {
-                        if let Err(e) = get_segments.send_response(id, resp) {
-                            rosout!(node, LogLevel::Warn, "~/get_segments: reply failed: {e:?}");
+                        Err(e) => {
+                            fatal = Some(e);
+                            break;
                         }
                     }
                 }
             }
             req = reset_stream.next() => {
                 if let Some(Ok((id, req))) = req {
-                    let resp = {
-                        let mut st = lock(&state);
-                        match st.ensure_core() {
-                            Ok(()) => st.core.as_mut().map(|c| c.reset(&req)),
-                            Err(e) => {
-                                fatal = Some(e);
-                                break;
+                    // The lock ends with this statement, before the reply is sent.
+                    let answered = lock(&state).with_core(|c| c.reset(&req));
+                    match answered {
+                        Ok(resp) => {
+                            rosout!(node, LogLevel::Info, "~/reset: {}", if resp.success { "done" } else { resp.message.as_str() });
+                            if let Err(e) = reset.send_response(id, resp) {
+                                rosout!(node, LogLevel::Warn, "~/reset: reply failed: {e:?}");
                             }
                         }
-                    };
-                    if let Some(resp) = resp {
-                        rosout!(node, LogLevel::Info, "~/reset: {}", if resp.success { "done" } else { resp.message.as_str() });
-                        if let Err(e) = reset.send_response(id, resp) {
-                            rosout!(node, LogLevel::Warn, "~/reset: reply failed: {e:?}");
+                        Err(e) => {
+                            fatal = Some(e);
+                            break;
                         }
                     }
                 }
@@ -1087,6 +1081,17 @@ impl Processing {
             self.core = Some(self.build_core(self.model_text.as_ref())?);
         }
         Ok(())
+    }
+
+    /// `answer` on the core, built first if needed (a service request before the first sample).
+    fn with_core<R>(&mut self, answer: impl FnOnce(&mut dyn Core) -> R) -> Result<R, NodeError> {
+        self.ensure_core()?;
+        match self.core.as_deref_mut() {
+            Some(core) => Ok(answer(core)),
+            None => Err(NodeError::Core(
+                "no processing core after building it".into(),
+            )),
+        }
     }
 
     /// A robot description from the topic: builds the core if there is none yet, else
