@@ -35,13 +35,7 @@ fn thread_affinities(pid: u32) -> Vec<(String, String)> {
 
 #[test]
 fn every_thread_runs_on_the_cpu_asked_for_and_nothing_is_lost() {
-    let runtime = tokio::runtime::Builder::new_multi_thread()
-        .worker_threads(2)
-        .enable_all()
-        .build()
-        .expect("runtime");
-    runtime.block_on(run());
-    remove_node_binary_copy();
+    run_with_node(run());
 }
 
 async fn run() {

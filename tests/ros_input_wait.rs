@@ -28,13 +28,7 @@ fn input_thread_ticks(pid: u32) -> u64 {
 
 #[test]
 fn spinning_input_thread_polls_and_loses_nothing() {
-    let runtime = tokio::runtime::Builder::new_multi_thread()
-        .worker_threads(2)
-        .enable_all()
-        .build()
-        .expect("runtime");
-    runtime.block_on(run());
-    remove_node_binary_copy();
+    run_with_node(run());
 }
 
 async fn run() {

@@ -60,13 +60,7 @@ fn sustained_10khz_reliable_recording_loses_nothing_and_memory_is_flat() {
         seconds >= 3.0,
         "HODYN_LOAD_SECONDS must cover the 2 s warm-up and more"
     );
-    let runtime = tokio::runtime::Builder::new_multi_thread()
-        .worker_threads(2)
-        .enable_all()
-        .build()
-        .expect("runtime");
-    runtime.block_on(run(seconds));
-    remove_node_binary_copy();
+    run_with_node(run(seconds));
 }
 
 async fn run(seconds: f64) {

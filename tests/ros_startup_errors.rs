@@ -20,7 +20,7 @@ fn serve_with_model_file(path: &str) -> (Option<i32>, String) {
         ])
         .env("RUST_LOG", "warn")
         .env("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
-        .env("ROS_DOMAIN_ID", loopback_env(110).domain_id.to_string())
+        .env("ROS_DOMAIN_ID", loopback_env(50).domain_id.to_string())
         .output()
         .expect("hodyn serve runs");
     (

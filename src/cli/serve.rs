@@ -112,10 +112,14 @@ pub fn run(args: ServeArgs) -> anyhow::Result<ExitCode> {
         .await
     })?;
     eprintln!(
-        "hodyn serve: {} samples received, {} rejected, {} messages published{}",
+        "hodyn serve: {} samples received, {} rejected, {} messages published{}{}",
         summary.received,
         summary.rejected,
         summary.published,
+        match summary.undecodable_requests {
+            0 => String::new(),
+            n => format!(", {n} undecodable service requests"),
+        },
         match &summary.recording {
             Some(r) => format!(
                 ", {} messages recorded to {}{}",

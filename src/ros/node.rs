@@ -162,6 +162,8 @@ pub struct RunSummary {
     pub rejected: u64,
     pub published: u64,
     pub publish_errors: u64,
+    /// Service requests (any of the node's services) that could not be decoded.
+    pub undecodable_requests: u64,
     pub recording: Option<RecordingSummary>,
     pub processing_p50_us: f64,
     pub processing_p99_us: f64,
@@ -701,6 +703,7 @@ pub async fn run(
     let mut last_report = Instant::now();
     // Robot descriptions applied after the first (on the topic) and the last one refused.
     let mut model_changes: u64 = 0;
+    let mut undecodable = UndecodableRequests::default();
     let mut model_rejection: Option<String> = None;
     // An error that stops the node (from the input path or a core that cannot be built); the
     // input path is stopped before it is returned.
@@ -728,7 +731,7 @@ pub async fn run(
                 None => break,
             },
             req = evaluate_stream.next() => {
-                if let Some(Ok((id, req))) = req {
+                if let Some((id, req)) = undecodable.request("~/evaluate", req, |text| rosout!(node, LogLevel::Warn, "{text}")) {
                     // The lock ends with this statement, before the reply is sent.
                     let answered = lock(&state).with_core(|c| c.evaluate(&req));
                     match answered {
@@ -745,7 +748,7 @@ pub async fn run(
                 }
             }
             req = get_segments_stream.next() => {
-                if let Some(Ok((id, req))) = req {
+                if let Some((id, req)) = undecodable.request("~/get_segments", req, |text| rosout!(node, LogLevel::Warn, "{text}")) {
                     // The lock ends with this statement, before the reply is sent.
                     let answered = lock(&state).with_core(|c| c.get_segments(&req));
                     match answered {
@@ -762,7 +765,7 @@ pub async fn run(
                 }
             }
             req = reset_stream.next() => {
-                if let Some(Ok((id, req))) = req {
+                if let Some((id, req)) = undecodable.request("~/reset", req, |text| rosout!(node, LogLevel::Warn, "{text}")) {
                     // The lock ends with this statement, before the reply is sent.
                     let answered = lock(&state).with_core(|c| c.reset(&req));
                     match answered {
@@ -780,27 +783,27 @@ pub async fn run(
                 }
             }
             req = p_list_stream.next() => {
-                if let Some(Ok((id, req))) = req {
+                if let Some((id, req)) = undecodable.request("~/list_parameters", req, |text| rosout!(node, LogLevel::Warn, "{text}")) {
                     let _ = p_list.send_response(id, parameters.handle_list(&req));
                 }
             }
             req = p_get_stream.next() => {
-                if let Some(Ok((id, req))) = req {
+                if let Some((id, req)) = undecodable.request("~/get_parameters", req, |text| rosout!(node, LogLevel::Warn, "{text}")) {
                     let _ = p_get.send_response(id, parameters.handle_get(&req));
                 }
             }
             req = p_types_stream.next() => {
-                if let Some(Ok((id, req))) = req {
+                if let Some((id, req)) = undecodable.request("~/get_parameter_types", req, |text| rosout!(node, LogLevel::Warn, "{text}")) {
                     let _ = p_types.send_response(id, parameters.handle_get_types(&req));
                 }
             }
             req = p_describe_stream.next() => {
-                if let Some(Ok((id, req))) = req {
+                if let Some((id, req)) = undecodable.request("~/describe_parameters", req, |text| rosout!(node, LogLevel::Warn, "{text}")) {
                     let _ = p_describe.send_response(id, parameters.handle_describe(&req));
                 }
             }
             req = p_set_stream.next() => {
-                if let Some(Ok((id, req))) = req {
+                if let Some((id, req)) = undecodable.request("~/set_parameters", req, |text| rosout!(node, LogLevel::Warn, "{text}")) {
                     let (mut resp, changes) = parameters.handle_set(req);
                     {
                         let mut guard = lock(&state);
@@ -819,7 +822,7 @@ pub async fn run(
                 }
             }
             req = p_set_atomic_stream.next() => {
-                if let Some(Ok((id, req))) = req {
+                if let Some((id, req)) = undecodable.request("~/set_parameters_atomically", req, |text| rosout!(node, LogLevel::Warn, "{text}")) {
                     let (mut result, changes) = parameters.handle_set_atomically(req);
                     {
                         let mut guard = lock(&state);
@@ -891,6 +894,7 @@ pub async fn run(
                     kv("processing_p99_us", format!("{p99:.1}")),
                     kv("published", st.outputs.count),
                     kv("publish_errors", st.outputs.errors),
+                    kv("undecodable_requests", undecodable.count),
                     kv("model", if st.core.is_none() { "pending".to_owned() } else if st.model_text.is_some() { "loaded".to_owned() } else { "spline-only".to_owned() }),
                 ];
                 if let Some((source, _)) = &st.model_text {
@@ -964,7 +968,10 @@ pub async fn run(
     if let Some(e) = fatal {
         return Err(e);
     }
-    let summary = finish(&mut lock(&state))?;
+    let summary = RunSummary {
+        undecodable_requests: undecodable.count,
+        ..finish(&mut lock(&state))?
+    };
     drop(state); // Dropping the node tells its spinner to stop (calling stop_spinner as well would make the
     // drop's second stop signal fail with an error log).
     drop((
@@ -1006,11 +1013,45 @@ fn finish(st: &mut Processing) -> Result<RunSummary, NodeError> {
         rejected: st.rejected,
         published: st.outputs.count,
         publish_errors: st.outputs.errors,
+        undecodable_requests: 0, // counted by the node's task, filled in by `run`
         recording,
         processing_p50_us: p50,
         processing_p99_us: p99,
         stages: st.stages.summary(),
     })
+}
+
+/// Service requests that arrived but could not be decoded (ros2-client's request stream
+/// yields an error for them, with no request id to answer): counted (`undecodable_requests` in
+/// /diagnostics and in the closing summary) and warned, rate-limited as rejected samples are.
+#[derive(Default)]
+struct UndecodableRequests {
+    count: u64,
+}
+
+impl UndecodableRequests {
+    /// The request in a request stream's item; an error is counted and its warning, when
+    /// due, handed to `warn`.
+    fn request<T, E: std::fmt::Debug>(
+        &mut self,
+        service: &str,
+        item: Option<Result<T, E>>,
+        warn: impl FnOnce(String),
+    ) -> Option<T> {
+        match item? {
+            Ok(request) => Some(request),
+            Err(error) => {
+                self.count += 1;
+                if self.count <= 5 || self.count.is_power_of_two() {
+                    warn(format!(
+                        "{service}: a request could not be decoded ({} so far): {error:?}",
+                        self.count
+                    ));
+                }
+                None
+            }
+        }
+    }
 }
 
 /// Locks the node's processing state; a panic elsewhere while it was held does not stop the

@@ -205,6 +205,18 @@ impl NodeReport {
     }
 }
 
+/// Runs a test that starts `hodyn serve` on a tokio runtime with 2 workers, then removes the
+/// private copy of the node binary ([`node_binary`]).
+pub fn run_with_node(test: impl std::future::Future<Output = ()>) {
+    let runtime = tokio::runtime::Builder::new_multi_thread()
+        .worker_threads(2)
+        .enable_all()
+        .build()
+        .expect("runtime");
+    runtime.block_on(test);
+    remove_node_binary_copy();
+}
+
 /// SIGINT, wait (≤ 15 s, then SIGKILL), and the node's closing lines.
 pub fn stop_node(mut child: Child) -> NodeReport {
     // std has no way to send SIGINT: use kill(1).
