@@ -39,17 +39,23 @@ def fanuc_samples() -> list[tuple[int, float]]:
 
 
 class NodeProcess:
-    """A running `hodyn serve`; stop() sends SIGINT (the node finishes its recording) and waits."""
+    """A running `hodyn serve`; stop() sends SIGINT (the node finishes its recording) and waits.
+    With started=False it starts at start(): a test can create its rclpy peer first and then
+    hand the node to a helper that starts it (see DISCOVERY_TIMEOUT_S)."""
 
-    def __init__(self, hodyn_bin: Path, args: list[str], log_path: Path, env: dict):
+    def __init__(self, hodyn_bin: Path, args: list[str], log_path: Path, env: dict, started: bool = True):
         self.log_path = log_path
         self._log = open(log_path, "w")
+        self._command = [str(hodyn_bin), "serve", *args]
+        self._env = env
+        self.proc = None
+        if started:
+            self.start()
+
+    def start(self) -> None:
+        assert self.proc is None, "started twice"
         self.proc = subprocess.Popen(
-            [str(hodyn_bin), "serve", *args],
-            stdout=self._log,
-            stderr=subprocess.STDOUT,
-            env=env,
-            cwd=REPO_ROOT,
+            self._command, stdout=self._log, stderr=subprocess.STDOUT, env=self._env, cwd=REPO_ROOT
         )
 
     def log(self) -> str:
@@ -60,10 +66,16 @@ class NodeProcess:
         """The last `lines` lines of the log, without RustDDS's own info lines (which would
         otherwise fill a failure message at RUST_LOG=info), after the node's state."""
         kept = [line for line in self.log().splitlines() if not (" rustdds::" in line and " INFO " in line)]
-        alive = "running" if self.proc.poll() is None else f"exited {self.proc.returncode}"
+        if self.proc is None:
+            alive = "not started"
+        else:
+            alive = "running" if self.proc.poll() is None else f"exited {self.proc.returncode}"
         return f"[{alive}] " + "\n".join(kept[-lines:])
 
-    def stop(self, timeout_s: float = 10.0) -> int:
+    def stop(self, timeout_s: float = 10.0) -> int | None:
+        """The exit status; None if the node was never started."""
+        if self.proc is None:
+            return None
         if self.proc.poll() is None:
             self.proc.send_signal(signal.SIGINT)
             try:

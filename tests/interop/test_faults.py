@@ -239,6 +239,8 @@ def connect(node, ns: str, name: str, measured_start_ns: int) -> tuple[Peer, Pub
     samples sent to prove it (Peer.prime) before a measured stream from measured_start_ns."""
     peer = Peer(ns, f"{name}_peer")
     pub = Publisher(f"{ns}/joint_accelerations", f"{name}_driver")
+    if node.proc is None:
+        node.start()
     wait_discovered(
         lambda: {
             f"{ns}/joint_accelerations subscribers": pub.publisher.get_subscription_count(),
@@ -251,11 +253,12 @@ def connect(node, ns: str, name: str, measured_start_ns: int) -> tuple[Peer, Pub
     return peer, pub, warmup
 
 
-def start_node(hodyn_bin, tmp_path: Path, ns: str, params: dict[str, str], prefix: list[str] | None = None):
+def new_node(hodyn_bin, tmp_path: Path, ns: str, params: dict[str, str], prefix: list[str] | None = None):
     args = node_args(ns, {"input.qos": "reliable", **params})
     log_path = tmp_path / f"{ns.strip('/')}.log"
     if prefix is None:
-        return NodeProcess(hodyn_bin, args, log_path, node_env())
+        # Started by the test once its peer and publisher are up (node_helpers: DISCOVERY_TIMEOUT_S).
+        return NodeProcess(hodyn_bin, args, log_path, node_env(), started=False)
     return WrappedNode(prefix, hodyn_bin, args, log_path, node_env())
 
 
@@ -311,10 +314,11 @@ def test_sigkill_loses_at_most_200_ms_and_recover_makes_the_file_whole(
 ):
     ns = f"/fkill{kill_phase_ms}"
     record = tmp_path / "killed.mcap"
-    node = start_node(hodyn_bin, tmp_path, ns, {"robot_description_file": str(FANUC_URDF), "record.path": str(record)})
+    node = new_node(hodyn_bin, tmp_path, ns, {"robot_description_file": str(FANUC_URDF), "record.path": str(record)})
     try:
         peer = Peer(ns, "kill_peer")
         pub = Publisher(f"{ns}/joint_accelerations", "kill_driver")
+        node.start()
         assert wait_for(pub.matched, DISCOVERY_TIMEOUT_S, [pub.executor]), node.log()[-2000:]
         # 500 Hz, stamps = wall clock at publish: the loss is measured in the data's own time.
         # pub.matched() is our side's view only: a sample the node's reader missed before it
@@ -387,7 +391,7 @@ def test_sigkill_loses_at_most_200_ms_and_recover_makes_the_file_whole(
 def test_sigterm_and_sigint_finish_the_file_with_nothing_lost(hodyn_bin, tmp_path, signum):
     ns = f"/fterm_{signal.Signals(signum).name.lower()}"
     record = tmp_path / "clean.mcap"
-    node = start_node(hodyn_bin, tmp_path, ns, {"robot_description_file": str(FANUC_URDF), "record.path": str(record)})
+    node = new_node(hodyn_bin, tmp_path, ns, {"robot_description_file": str(FANUC_URDF), "record.path": str(record)})
     try:
         peer, pub, warmup = connect(node, ns, "term", START_STAMP_NS)
         samples = fanuc_samples()
@@ -476,7 +480,7 @@ def test_unwritable_or_full_recording_path_stops_recording_not_outputs(hodyn_bin
     mount_point = tmp_path / "disk"
     options = "ro,size=64k" if case == "read-only" else "size=256k"
     wrap = mount_namespace_wrapper(mount_point, options)
-    node = start_node(
+    node = new_node(
         hodyn_bin,
         tmp_path,
         ns,
@@ -526,7 +530,7 @@ def test_unwritable_or_full_recording_path_stops_recording_not_outputs(hodyn_bin
 def test_publisher_gone_and_back_restarts_the_fit_via_the_gap_rule(hodyn_bin, tmp_path):
     ns = "/fgap"
     record = tmp_path / "gap.mcap"
-    node = start_node(hodyn_bin, tmp_path, ns, {"robot_description_file": str(FANUC_URDF), "record.path": str(record)})
+    node = new_node(hodyn_bin, tmp_path, ns, {"robot_description_file": str(FANUC_URDF), "record.path": str(record)})
     period_ns = 10_000_000  # 100 Hz
     t0 = 1_767_225_600_000_000_000
 
@@ -537,6 +541,7 @@ def test_publisher_gone_and_back_restarts_the_fit_via_the_gap_rule(hodyn_bin, tm
     try:
         peer = Peer(ns, "gap_peer")
         pub = Publisher(f"{ns}/joint_accelerations", "gap_driver")
+        node.start()
         assert wait_for(pub.matched, DISCOVERY_TIMEOUT_S, [pub.executor]), node.log()[-2000:]
         peer.prime(node, pub, t0)
         for stamp, a in first:
@@ -641,7 +646,7 @@ def test_robot_description_change_applies_at_the_next_sample_or_is_rejected(hody
 
     ns = "/fdesc"
     record = tmp_path / "desc.mcap"
-    node = start_node(
+    node = new_node(
         hodyn_bin,
         tmp_path,
         ns,
@@ -657,6 +662,7 @@ def test_robot_description_change_applies_at_the_next_sample_or_is_rejected(hody
         description = peer.node.create_publisher(String, f"{ns}/robot_description", qos(1, latched=True))
         description.publish(String(data=FANUC_URDF.read_text()))
         pub = Publisher(f"{ns}/joint_accelerations", "desc_driver")
+        node.start()
         assert wait_for(lambda: pub.matched() and description.get_subscription_count() >= 1, DISCOVERY_TIMEOUT_S, [pub.executor, peer.executor])
         assert wait_for(lambda: f"robot model from {ns}/robot_description" in node.log(), 10.0, [peer.executor]), node.log()
         warmup = peer.prime(node, pub, START_STAMP_NS)

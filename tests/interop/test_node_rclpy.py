@@ -78,6 +78,7 @@ def live_node(hodyn_bin, tmp_path):
         ),
         tmp_path / "node.log",
         node_env(),
+        started=False,  # the test starts it once its peer is up (node_helpers: DISCOVERY_TIMEOUT_S)
     )
     yield node, record
     node.stop()
@@ -104,6 +105,8 @@ def test_topics_services_parameters_graph_and_replay(live_node, rclpy_contexts, 
             msg_class(module, name), f"{NS}/{topic}", lambda m, t=topic: received[t].append(m), reliable(1000)
         )
     publisher = peer.create_publisher(JointAccelerations, f"{NS}/joint_accelerations", reliable(100))
+    executor.spin_once(timeout_sec=0.05)
+    node_proc.start()
 
     # Discovery both ways before sending (bounded).
     def matched() -> bool:

@@ -39,17 +39,20 @@ def time_msg(ns: int):
     return Time(sec=sec, nanosec=nanosec)
 
 
-def start_node(hodyn_bin, tmp_path, name: str) -> NodeProcess:
+def new_node(hodyn_bin, tmp_path, name: str) -> NodeProcess:
+    """The node, not started yet: peer_with_samples starts it once its peer is up."""
     return NodeProcess(
         hodyn_bin,
         node_args(NS, {"robot_description_file": str(TWO_TR_URDF), "input.qos": "reliable"}),
         tmp_path / f"{name}.log",
         node_env(),
+        started=False,
     )
 
 
 def peer_with_samples(rclpy_contexts, node: NodeProcess, name: str):
-    """An rclpy peer that has fed the node SAMPLES samples and seen their outputs."""
+    """An rclpy peer that has started the node (after its own endpoints, node_helpers:
+    DISCOVERY_TIMEOUT_S), fed it SAMPLES samples and seen their outputs."""
     import rclpy
     from rclpy.executors import SingleThreadedExecutor
 
@@ -68,8 +71,8 @@ def peer_with_samples(rclpy_contexts, node: NodeProcess, name: str):
         "get_segments": peer.create_client(GetSegments, f"{NS}/hodyn/get_segments"),
         "reset": peer.create_client(Reset, f"{NS}/hodyn/reset"),
     }
-    # The node started first, so it answers this peer's first announcement once; when that is
-    # lost the next chance is its 10 s periodic one (node_helpers: DISCOVERY_TIMEOUT_S).
+    executor.spin_once(timeout_sec=0.05)
+    node.start()
     wait_discovered(
         lambda: {
             f"{NS}/joint_accelerations subscribers": publisher.get_subscription_count(),
@@ -116,7 +119,7 @@ def test_service_requests_are_bounded_over_dds(hodyn_bin, rclpy_contexts, tmp_pa
     from builtin_interfaces.msg import Time
     from hodyn_msgs.srv import Evaluate, GetSegments, Reset
 
-    node = start_node(hodyn_bin, tmp_path, "svc")
+    node = new_node(hodyn_bin, tmp_path, "svc")
     try:
         peer, executor, clients = peer_with_samples(rclpy_contexts, node, "svc_peer")
 
@@ -232,7 +235,7 @@ def test_a_ten_million_stamp_request_leaves_the_node_serving(hodyn_bin, rclpy_co
     Its memory stays bounded: at most one such request resident, whatever their number."""
     from hodyn_msgs.srv import Evaluate
 
-    node = start_node(hodyn_bin, tmp_path, "svc_huge")
+    node = new_node(hodyn_bin, tmp_path, "svc_huge")
     try:
         peer, executor, clients = peer_with_samples(rclpy_contexts, node, "svc_huge_peer")
         stamp = time_msg(START_NS + (SAMPLES - 3) * PERIOD_NS)
@@ -295,7 +298,7 @@ def test_concurrent_requests_are_all_answered(hodyn_bin, rclpy_contexts, tmp_pat
     of one request instead, ResourceLimits max_samples 1: 10 of 320 got no reply.)"""
     from hodyn_msgs.srv import Evaluate
 
-    node = start_node(hodyn_bin, tmp_path, "svc_burst")
+    node = new_node(hodyn_bin, tmp_path, "svc_burst")
     try:
         peer, executor, clients = peer_with_samples(rclpy_contexts, node, "svc_burst_peer")
         client = clients["evaluate"]
@@ -352,7 +355,7 @@ def test_fragmented_replies_reach_rclpy(hodyn_bin, rclpy_contexts, tmp_path):
     subprocess.run(["ip", "link", "set", "lo", "mtu", "1500"], check=True)
     node = None
     try:
-        node = start_node(hodyn_bin, tmp_path, "svc_frag")
+        node = new_node(hodyn_bin, tmp_path, "svc_frag")
         peer, executor, clients = peer_with_samples(rclpy_contexts, node, "svc_frag_peer")
         from rclpy.serialization import serialize_message
 
