@@ -448,7 +448,7 @@ pub async fn run(
     let model_text = startup_model_text(&config)?;
     let core = match &model_text {
         Some(text) => Some(build_core(&factory, &config, Some(text))?),
-        None => None,
+        None => None, // built at the first sample or request, on a model from the topic if any
     };
     let model_source = model_text.as_ref().map(|(source, _)| source.clone());
 
@@ -733,7 +733,7 @@ pub async fn run(
             req = evaluate_stream.next() => {
                 if let Some((id, req)) = undecodable.request("~/evaluate", req, |text| rosout!(node, LogLevel::Warn, "{text}")) {
                     // The lock ends with this statement, before the reply is sent.
-                    let answered = lock(&state).with_core(|c| c.evaluate(&req));
+                    let answered = lock(&state).ensure_core().map(|c| c.evaluate(&req));
                     match answered {
                         Ok(resp) => {
                             if let Err(e) = evaluate.send_response(id, resp) {
@@ -750,7 +750,7 @@ pub async fn run(
             req = get_segments_stream.next() => {
                 if let Some((id, req)) = undecodable.request("~/get_segments", req, |text| rosout!(node, LogLevel::Warn, "{text}")) {
                     // The lock ends with this statement, before the reply is sent.
-                    let answered = lock(&state).with_core(|c| c.get_segments(&req));
+                    let answered = lock(&state).ensure_core().map(|c| c.get_segments(&req));
                     match answered {
                         Ok(resp) => {
                             if let Err(e) = get_segments.send_response(id, resp) {
@@ -767,7 +767,7 @@ pub async fn run(
             req = reset_stream.next() => {
                 if let Some((id, req)) = undecodable.request("~/reset", req, |text| rosout!(node, LogLevel::Warn, "{text}")) {
                     // The lock ends with this statement, before the reply is sent.
-                    let answered = lock(&state).with_core(|c| c.reset(&req));
+                    let answered = lock(&state).ensure_core().map(|c| c.reset(&req));
                     match answered {
                         Ok(resp) => {
                             rosout!(node, LogLevel::Info, "~/reset: {}", if resp.success { "done" } else { resp.message.as_str() });
@@ -1107,32 +1107,25 @@ impl Processing {
         build_core(&self.factory, &self.config, text)
     }
 
-    /// Builds the core on first use (spline-only when no model has arrived by then).
-    fn ensure_core(&mut self) -> Result<(), NodeError> {
-        if self.core.is_none() {
-            if self.model_text.is_none() && !self.said_spline_only {
-                self.said_spline_only = true;
-                self.log(
-                    LogLevel::Info,
-                    "no robot model (robot_description_file, robot_description or the \
-                     robot_description topic): spline-only, no torques or energies"
-                        .into(),
-                );
+    /// The core, built on first use (spline-only when no model has arrived by then; a
+    /// service request before the first sample builds it too).
+    fn ensure_core(&mut self) -> Result<&mut dyn Core, NodeError> {
+        let core = match self.core.take() {
+            Some(core) => core,
+            None => {
+                if self.model_text.is_none() && !self.said_spline_only {
+                    self.said_spline_only = true;
+                    self.log(
+                        LogLevel::Info,
+                        "no robot model (robot_description_file, robot_description or the \
+                         robot_description topic): spline-only, no torques or energies"
+                            .into(),
+                    );
+                }
+                self.build_core(self.model_text.as_ref())?
             }
-            self.core = Some(self.build_core(self.model_text.as_ref())?);
-        }
-        Ok(())
-    }
-
-    /// `answer` on the core, built first if needed (a service request before the first sample).
-    fn with_core<R>(&mut self, answer: impl FnOnce(&mut dyn Core) -> R) -> Result<R, NodeError> {
-        self.ensure_core()?;
-        match self.core.as_deref_mut() {
-            Some(core) => Ok(answer(core)),
-            None => Err(NodeError::Core(
-                "no processing core after building it".into(),
-            )),
-        }
+        };
+        Ok(self.core.insert(core).as_mut())
     }
 
     /// A robot description from the topic: builds the core if there is none yet, else
