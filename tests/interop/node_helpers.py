@@ -116,15 +116,15 @@ def wait_for(predicate, timeout_s: float, executors=(), step_s: float = 0.05) ->
 # Discovery on loopback (DESIGN.md §6: no multicast, unicast announcements to 127.0.0.1 only).
 # RustDDS 0.15 announces its participant (SPDP) 100 ms after it starts and then only every 10 s
 # (SPDP_PUBLISH_PERIOD in rustdds/src/discovery/discovery.rs); when it first hears a new
-# participant it answers once, right away. Fast DDS announces 5 times in its first ~0.5 s, then
-# every few seconds. So a test creates its rclpy peer and all the peer's endpoints BEFORE it
-# starts the nodes: each node's first announcement then reaches a participant that already
-# listens, and the peer's own announcements reach the nodes as soon as they listen. A peer that
-# comes up after the nodes misses their first announcement and depends on the one-shot answer;
-# when that is lost on a loaded machine the next chance is the nodes' periodic announcement, 10 s
-# after their start (test_node_namespaces, and the catalogue test in a CI run, overran 15 s and
-# 20 s so). The deadline covers one lost exchange: two RustDDS announcement periods (20 s) plus
-# 5 s for endpoint discovery (SEDP).
+# participant it answers once, 10 ms later. Fast DDS announces 5 times in its first ~0.5 s, then every few
+# seconds. So a test creates its rclpy peer and all the peer's endpoints BEFORE it starts the
+# nodes: each node's first announcement then reaches a participant that already listens, and the
+# peer's own announcements reach the nodes as soon as they listen. A peer that comes up after the
+# nodes misses their first announcement and depends on the one-shot answer; when that is lost on
+# a loaded machine the next chance is the nodes' periodic announcement, 10 s after their start.
+# The deadline covers one lost exchange: two RustDDS announcement periods (20 s) plus 5 s for
+# endpoint discovery (SEDP). Two nodes start one after the other (start_in_turn says why: stops
+# 11 and 12 failed so, not for a lost exchange).
 DISCOVERY_TIMEOUT_S = 25.0
 
 
@@ -137,7 +137,34 @@ def wait_discovered(status, executors, nodes: dict, timeout_s: float = DISCOVERY
         return time.monotonic() - started
     unmatched = sorted(name for name, n in status().items() if n < 1)
     tails = "\n".join(f"--- {name}: {proc.log_tail()}" for name, proc in nodes.items())
-    raise AssertionError(f"not matched after {timeout_s} s: {unmatched}\n{tails}")
+    raise AssertionError(f"not matched after {timeout_s} s: {unmatched}\n{peer_graph(executors)}\n{tails}")
+
+
+def peer_graph(executors) -> str:
+    """What the rclpy peer's graph holds (nodes and topics of every node other than its own), for
+    a failure message: tells a peer that saw nothing of a node from one that saw part of it."""
+    lines = []
+    for executor in executors:
+        for node in executor.get_nodes():
+            others = sorted(f"{ns.rstrip('/')}/{name}" for name, ns in node.get_node_names_and_namespaces())
+            topics = sorted(topic for topic, _ in node.get_topic_names_and_types())
+            lines.append(f"--- graph of {node.get_name()}: nodes {others}; topics {topics}")
+    return "\n".join(lines)
+
+
+def start_in_turn(nodes: dict, status_of, executors) -> float:
+    """Starts the nodes (name → NodeProcess, not started yet) one after another, each once the
+    peer has matched every endpoint of the ones before (status_of(name): that node's endpoint
+    description → match count, as for wait_discovered); returns the seconds from the first start
+    to the last match. Why not all at once: two RustDDS participants that appear in the same
+    instant before a Fast DDS 2.14 peer sometimes leave it with their SEDP data acknowledged but
+    their endpoints never reported (README "Live node", known limitation), which would fail the
+    test for a reason not its own."""
+    started = time.monotonic()
+    for name, proc in nodes.items():
+        proc.start()
+        wait_discovered(lambda name=name: status_of(name), executors, {name: proc})
+    return time.monotonic() - started
 
 
 def call_with_retry(executor, client, request, attempts: int = 10, per_call_s: float = 1.5):

@@ -17,7 +17,7 @@ from node_helpers import (
     node_args,
     node_env,
     prime_until_seen,
-    wait_discovered,
+    start_in_turn,
     wait_for,
     warmup_stamp_ns,
     zero_sample,
@@ -76,20 +76,22 @@ def test_two_namespaces_no_cross_talk(hodyn_bin, rclpy_contexts, tmp_path):
             node_args("/robot_a", {"input.qos": "reliable"}),
             tmp_path / "a.log",
             node_env(),
+            started=False,
         )
         nodes["/robot_b"] = NodeProcess(
-            hodyn_bin, node_args("/robot_b", {"input.qos": "reliable"}), tmp_path / "b.log", node_env()
+            hodyn_bin, node_args("/robot_b", {"input.qos": "reliable"}), tmp_path / "b.log", node_env(), started=False
         )
 
-        def discovery_status() -> dict:
+        def discovery_status(ns: str) -> dict:
             return {
-                "robot_description subscribers": description.get_subscription_count(),
-                **{f"{ns}/joint_accelerations subscribers": p.get_subscription_count() for ns, p in publishers.items()},
-                **{f"{ns}/joint_higher_derivatives publishers": peer.count_publishers(f"{ns}/joint_higher_derivatives") for ns in nodes},
+                **({"robot_description subscribers": description.get_subscription_count()} if ns == "/robot_a" else {}),
+                f"{ns}/joint_accelerations subscribers": publishers[ns].get_subscription_count(),
+                f"{ns}/joint_higher_derivatives publishers": peer.count_publishers(f"{ns}/joint_higher_derivatives"),
             }
 
-        took_s = wait_discovered(discovery_status, [executor], nodes)
-        print(f"discovery of both nodes: {took_s:.2f} s after they started")
+        # One after the other (node_helpers.start_in_turn says why).
+        took_s = start_in_turn(nodes, discovery_status, [executor])
+        print(f"discovery of both nodes: {took_s:.2f} s after the first started")
         # The latched description reaches node A before its first sample (bounded generously:
         # a transient-local repair on a loaded 2-core machine).
         assert wait_for(lambda: "robot model from" in nodes["/robot_a"].log(), 15.0, [executor]), nodes["/robot_a"].log()

@@ -25,6 +25,7 @@ from node_helpers import (
     node_args,
     node_env,
     prime_until_seen,
+    start_in_turn,
     wait_discovered,
     wait_for,
     warmup_stamp_ns,
@@ -259,17 +260,18 @@ def test_bad_input_catalogue_over_dds(hodyn_bin, rclpy_contexts, tmp_path):
         executor.spin_once(timeout_sec=0.05)
         for ns in namespaces:
             nodes[ns] = NodeProcess(
-                hodyn_bin, node_args(ns, params), tmp_path / f"{ns[1:]}.log", node_env(RUST_LOG="info")
+                hodyn_bin, node_args(ns, params), tmp_path / f"{ns[1:]}.log", node_env(RUST_LOG="info"), started=False
             )
 
-        def discovery_status() -> dict[str, int]:
+        def discovery_status(ns: str) -> dict[str, int]:
             return {
-                **{f"{ns}/joint_accelerations subscribers": p.get_subscription_count() for ns, p in publishers.items()},
-                **{f"{ns}/{t} publishers": peer.count_publishers(f"{ns}/{t}") for ns in namespaces for t in OUTPUT_TOPICS},
+                f"{ns}/joint_accelerations subscribers": publishers[ns].get_subscription_count(),
+                **{f"{ns}/{t} publishers": peer.count_publishers(f"{ns}/{t}") for t in OUTPUT_TOPICS},
             }
 
-        took_s = wait_discovered(discovery_status, [executor], nodes)
-        print(f"catalogue: both nodes discovered {took_s:.2f} s after they started")
+        # One after the other (node_helpers.start_in_turn says why).
+        took_s = start_in_turn(nodes, discovery_status, [executor])
+        print(f"catalogue: both nodes discovered {took_s:.2f} s after the first started")
         # That is our side's match only: warm up both nodes alike until every output topic of
         # each has delivered (node_helpers: prime until seen), so that no first output is missed.
         warmup = prime_until_seen(
