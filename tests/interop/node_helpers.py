@@ -141,8 +141,8 @@ def wait_discovered(status, executors, nodes: dict, timeout_s: float = DISCOVERY
 
 
 def peer_graph(executors) -> str:
-    """What the rclpy peer's graph holds (nodes and topics of every node other than its own), for
-    a failure message: tells a peer that saw nothing of a node from one that saw part of it."""
+    """What the rclpy peer's graph holds (the nodes and topics it knows, its own included), for a
+    failure message: tells a peer that saw nothing of a node from one that saw part of it."""
     lines = []
     for executor in executors:
         for node in executor.get_nodes():
