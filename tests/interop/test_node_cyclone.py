@@ -130,6 +130,7 @@ def test_cyclone_peer_topics_and_evaluate(hodyn_bin, tmp_path, cyclone_env):
         node_args(NS, {"robot_description_file": str(FANUC_URDF), "input.qos": "reliable"}),
         tmp_path / "node.log",
         node_env(RMW_IMPLEMENTATION="rmw_cyclonedds_cpp"),
+        started=False,
     )
     try:
         qos = Qos(Policy.Reliability.Reliable(duration(seconds=1)), Policy.History.KeepLast(1000))
@@ -140,6 +141,8 @@ def test_cyclone_peer_topics_and_evaluate(hodyn_bin, tmp_path, cyclone_env):
         )
         request_writer = DataWriter(participant, Topic(participant, f"rq{NS}/hodyn/evaluateRequest", EvaluateRequest), qos=qos)
         reply_reader = DataReader(participant, Topic(participant, f"rr{NS}/hodyn/evaluateReply", EvaluateResponse), qos=qos)
+        # The peer and its endpoints first, then the node (node_helpers: DISCOVERY_TIMEOUT_S).
+        node.start()
 
         def matched() -> bool:
             return all(
