@@ -1,4 +1,5 @@
-# Two robots side by side, the YAML form of two_robots.launch.xml:
+# Two robots side by side, the YAML form of two_robots.launch.xml (the second 1.5 s after the
+# first, as there):
 #   ros2 launch launch-configs/two_robots.launch.yaml
 launch:
   - include:
@@ -6,8 +7,11 @@ launch:
       arg:
         - name: namespace
           value: robot1
-  - include:
-      file: $(dirname)/two_tr.launch.yaml
-      arg:
-        - name: namespace
-          value: robot2
+  - timer:
+      period: 1.5
+      children:
+        - include:
+            file: $(dirname)/two_tr.launch.yaml
+            arg:
+              - name: namespace
+                value: robot2

@@ -2,7 +2,7 @@
 //! command lines are valid `hodyn serve` invocations (after the launch substitutions
 //! `$(dirname)` and `$(var …)`), they name only known parameters with valid values, their robot
 //! models build, included files exist and receive only declared arguments, and the robots of one
-//! launch run in distinct namespaces.
+//! launch run in distinct namespaces and start at least `MIN_START_SPACING_S` apart (`<timer>`).
 
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
@@ -15,25 +15,47 @@ use hodyn::ros::ros_args::RosArgs;
 use quick_xml::events::Event;
 use yaml_rust2::{Yaml, YamlLoader};
 
+/// Two hodyn nodes that start in the same instant next to a running rclpy (Fast DDS) participant
+/// sometimes stay invisible to it (README "Live node", known limitation); 1.5 s apart never did
+/// in 16 of 16 starts measured, so a launch of several robots staggers them by at least that.
+const MIN_START_SPACING_S: f64 = 1.5;
+
 fn launch_dir() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("launch-configs")
 }
 
-/// What a launch file declares.
+/// What a launch file declares. Every command and include carries its start delay in seconds
+/// (the sum of the `<timer>` periods around it).
 #[derive(Default, Debug)]
 struct Launch {
     /// Argument name → default (None: required).
     args: BTreeMap<String, Option<String>>,
-    commands: Vec<String>,
-    /// (file, [(arg, value)]).
-    includes: Vec<(String, Vec<(String, String)>)>,
+    commands: Vec<(String, f64)>,
+    includes: Vec<Include>,
+}
+
+#[derive(Debug)]
+struct Include {
+    file: String,
+    /// (argument, value).
+    args: Vec<(String, String)>,
+    delay_s: f64,
+}
+
+fn timer_period(path: &Path, period: Option<&String>) -> f64 {
+    let period = period.unwrap_or_else(|| panic!("{}: <timer> without a period", path.display()));
+    period
+        .parse()
+        .unwrap_or_else(|e| panic!("{}: timer period {period:?}: {e}", path.display()))
 }
 
 fn parse_xml(path: &Path) -> Launch {
     let text = std::fs::read_to_string(path).expect("readable");
     let mut reader = quick_xml::Reader::from_str(&text);
     let mut launch = Launch::default();
-    let mut in_include: Option<(String, Vec<(String, String)>)> = None;
+    let mut in_include: Option<Include> = None;
+    // Start delays of the open <timer> elements, innermost last (each the sum up to it).
+    let mut timers: Vec<f64> = Vec::new();
     let mut saw_launch = false;
     loop {
         let event = reader
@@ -44,6 +66,10 @@ fn parse_xml(path: &Path) -> Launch {
             Event::Empty(e) => (Some(e.clone()), true),
             Event::End(e) if e.name().as_ref() == "include" => {
                 launch.includes.extend(in_include.take());
+                (None, false)
+            }
+            Event::End(e) if e.name().as_ref() == "timer" => {
+                timers.pop();
                 (None, false)
             }
             Event::Eof => break,
@@ -62,20 +88,31 @@ fn parse_xml(path: &Path) -> Launch {
                 )
             })
             .collect();
+        let delay_s = timers.last().copied().unwrap_or(0.0);
         match e.name().as_ref() {
             "launch" => saw_launch = true,
+            "timer" => {
+                assert!(!is_empty, "{}: empty <timer>", path.display());
+                timers.push(delay_s + timer_period(path, attrs.get("period")));
+            }
             "arg" if in_include.is_some() => {
-                let (_, args) = in_include.as_mut().expect("include");
-                args.push((attrs["name"].clone(), attrs["value"].clone()));
+                let include = in_include.as_mut().expect("include");
+                include
+                    .args
+                    .push((attrs["name"].clone(), attrs["value"].clone()));
             }
             "arg" => {
                 launch
                     .args
                     .insert(attrs["name"].clone(), attrs.get("default").cloned());
             }
-            "executable" => launch.commands.push(attrs["cmd"].clone()),
+            "executable" => launch.commands.push((attrs["cmd"].clone(), delay_s)),
             "include" => {
-                let include = (attrs["file"].clone(), Vec::new());
+                let include = Include {
+                    file: attrs["file"].clone(),
+                    args: Vec::new(),
+                    delay_s,
+                };
                 if is_empty {
                     launch.includes.push(include);
                 } else {
@@ -97,6 +134,12 @@ fn parse_yaml(path: &Path) -> Launch {
         .as_vec()
         .unwrap_or_else(|| panic!("{}: no `launch:` list", path.display()));
     let mut launch = Launch::default();
+    parse_yaml_entries(path, entries, 0.0, &mut launch);
+    launch
+}
+
+/// The entries of a `launch:` list (or of a `timer:`'s `children:`), started after `delay_s`.
+fn parse_yaml_entries(path: &Path, entries: &[Yaml], delay_s: f64, launch: &mut Launch) {
     let str_of = |y: &Yaml| y.as_str().map(str::to_owned);
     for entry in entries {
         let Yaml::Hash(map) = entry else {
@@ -112,7 +155,7 @@ fn parse_yaml(path: &Path) -> Launch {
                 }
                 Some("executable") => launch
                     .commands
-                    .push(str_of(&body["cmd"]).expect("executable cmd")),
+                    .push((str_of(&body["cmd"]).expect("executable cmd"), delay_s)),
                 Some("include") => {
                     let args = body["arg"]
                         .as_vec()
@@ -127,15 +170,29 @@ fn parse_yaml(path: &Path) -> Launch {
                                 .collect()
                         })
                         .unwrap_or_default();
-                    launch
-                        .includes
-                        .push((str_of(&body["file"]).expect("include file"), args));
+                    launch.includes.push(Include {
+                        file: str_of(&body["file"]).expect("include file"),
+                        args,
+                        delay_s,
+                    });
+                }
+                Some("timer") => {
+                    // A YAML period may be an integer or a float; the launch file keeps it as text.
+                    let period = match &body["period"] {
+                        Yaml::Real(text) => Some(text.clone()),
+                        Yaml::Integer(n) => Some(n.to_string()),
+                        _ => None,
+                    };
+                    let children = body["children"]
+                        .as_vec()
+                        .unwrap_or_else(|| panic!("{}: timer without children", path.display()));
+                    let delay_s = delay_s + timer_period(path, period.as_ref());
+                    parse_yaml_entries(path, children, delay_s, launch);
                 }
                 other => panic!("{}: unexpected entry {other:?}", path.display()),
             }
         }
     }
-    launch
 }
 
 /// `$(dirname)` and `$(var name)` as ros2 launch substitutes them.
@@ -176,8 +233,8 @@ fn argument_values(launch: &Launch, overrides: &[(String, String)]) -> BTreeMap<
 }
 
 /// Checks one launch file (recursively through includes) and returns the namespaces of the
-/// nodes it starts.
-fn check_launch(path: &Path, overrides: &[(String, String)]) -> Vec<String> {
+/// nodes it starts, each with its start delay in seconds (`delay_s`: that of the include).
+fn check_launch(path: &Path, overrides: &[(String, String)], delay_s: f64) -> Vec<(String, f64)> {
     let launch = if path.extension().is_some_and(|e| e == "xml") {
         parse_xml(path)
     } else {
@@ -186,7 +243,7 @@ fn check_launch(path: &Path, overrides: &[(String, String)]) -> Vec<String> {
     let dir = path.parent().expect("dir");
     let vars = argument_values(&launch, overrides);
     let mut namespaces = Vec::new();
-    for command in &launch.commands {
+    for (command, command_delay_s) in &launch.commands {
         let command = substitute(command, dir, &vars);
         let tokens: Vec<String> = command.split_whitespace().map(str::to_owned).collect();
         assert_eq!(
@@ -228,17 +285,21 @@ fn check_launch(path: &Path, overrides: &[(String, String)]) -> Vec<String> {
         });
         model_from_urdf(&urdf, &config)
             .unwrap_or_else(|e| panic!("{}: model: {e}", path.display()));
-        namespaces.push(resolver.namespace().to_owned());
+        namespaces.push((resolver.namespace().to_owned(), delay_s + command_delay_s));
     }
-    for (file, args) in &launch.includes {
-        let file = PathBuf::from(substitute(file, dir, &vars));
+    for include in &launch.includes {
+        let file = PathBuf::from(substitute(&include.file, dir, &vars));
         assert!(
             file.is_file(),
             "{}: includes missing {}",
             path.display(),
             file.display()
         );
-        namespaces.extend(check_launch(&file, args));
+        namespaces.extend(check_launch(
+            &file,
+            &include.args,
+            delay_s + include.delay_s,
+        ));
     }
     namespaces
 }
@@ -261,10 +322,11 @@ fn every_launch_file_starts_valid_namespaced_nodes() {
         .collect();
     assert!(launches.len() >= 8, "{launches:?}");
     for path in &launches {
-        let namespaces = check_launch(path, &[]);
+        let starts = check_launch(path, &[], 0.0);
+        let namespaces: Vec<&String> = starts.iter().map(|(ns, _)| ns).collect();
         assert!(!namespaces.is_empty(), "{} starts no node", path.display());
         assert!(
-            namespaces.iter().all(|ns| ns != "/"),
+            namespaces.iter().all(|ns| *ns != "/"),
             "{}: un-namespaced node",
             path.display()
         );
@@ -277,12 +339,25 @@ fn every_launch_file_starts_valid_namespaced_nodes() {
             "{}: two nodes share a namespace",
             path.display()
         );
+        let mut delays_s: Vec<f64> = starts.iter().map(|&(_, d)| d).collect();
+        delays_s.sort_by(f64::total_cmp);
+        for pair in delays_s.windows(2) {
+            assert!(
+                pair[1] - pair[0] >= MIN_START_SPACING_S,
+                "{}: nodes start {} s apart (at {starts:?} s), under {MIN_START_SPACING_S} s",
+                path.display(),
+                pair[1] - pair[0]
+            );
+        }
     }
-    // The side-by-side launch really starts two robots.
-    assert_eq!(
-        check_launch(&launch_dir().join("two_robots.launch.xml"), &[]),
-        vec!["/robot1".to_owned(), "/robot2".to_owned()]
-    );
+    // The side-by-side launches really start two robots, the second one 1.5 s after the first.
+    for name in ["two_robots.launch.xml", "two_robots.launch.yaml"] {
+        assert_eq!(
+            check_launch(&launch_dir().join(name), &[], 0.0),
+            vec![("/robot1".to_owned(), 0.0), ("/robot2".to_owned(), 1.5)],
+            "{name}"
+        );
+    }
 }
 
 #[test]
