@@ -116,12 +116,13 @@ def wait_for(predicate, timeout_s: float, executors=(), step_s: float = 0.05) ->
 # Discovery on loopback (DESIGN.md §6: no multicast, unicast announcements to 127.0.0.1 only).
 # RustDDS 0.15 announces its participant (SPDP) 100 ms after it starts and then only every 10 s
 # (SPDP_PUBLISH_PERIOD in rustdds/src/discovery/discovery.rs); when it first hears a new
-# participant it answers once, 10 ms later. Fast DDS announces 5 times in its first ~0.5 s, then every few
-# seconds. So a test creates its rclpy peer and all the peer's endpoints BEFORE it starts the
-# nodes: each node's first announcement then reaches a participant that already listens, and the
-# peer's own announcements reach the nodes as soon as they listen. A peer that comes up after the
-# nodes misses their first announcement and depends on the one-shot answer; when that is lost on
-# a loaded machine the next chance is the nodes' periodic announcement, 10 s after their start.
+# participant it answers once, 10 ms later. Fast DDS announces 5 times in its first ~0.5 s,
+# then every few seconds. So a test creates its rclpy peer and all the peer's endpoints BEFORE it
+# starts the nodes: each node's first announcement then reaches a participant that already
+# listens, and the peer's own announcements reach the nodes as soon as they listen. A peer that
+# comes up after the nodes misses their first announcement and depends on the one-shot answer;
+# when that is lost on a loaded machine the next chance is the nodes' periodic announcement, 10 s
+# after their start.
 # The deadline covers one lost exchange: two RustDDS announcement periods (20 s) plus 5 s for
 # endpoint discovery (SEDP). Two nodes start one after the other (start_in_turn says why: stops
 # 11 and 12 failed so, not for a lost exchange).
@@ -146,9 +147,9 @@ def peer_graph(executors) -> str:
     lines = []
     for executor in executors:
         for node in executor.get_nodes():
-            others = sorted(f"{ns.rstrip('/')}/{name}" for name, ns in node.get_node_names_and_namespaces())
+            known = sorted(f"{ns.rstrip('/')}/{name}" for name, ns in node.get_node_names_and_namespaces())
             topics = sorted(topic for topic, _ in node.get_topic_names_and_types())
-            lines.append(f"--- graph of {node.get_name()}: nodes {others}; topics {topics}")
+            lines.append(f"--- graph of {node.get_name()}: nodes {known}; topics {topics}")
     return "\n".join(lines)
 
 
