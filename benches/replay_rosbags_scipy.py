@@ -6,7 +6,7 @@ each sample refits an interpolating cubic spline of q'' (scipy CubicSpline, not-
 the last WINDOW samples, evaluates it at the knot LAG samples behind the newest (q'', jerk, snap,
 crackle) and integrates it from the previous output knot for q' and q (exact integrals of the
 spline), then writes JointHigherDerivatives and sensor_msgs/JointState per sample to a rosbag2
-MCAP (rosbags writer). This is the side-by-side figure of issue 4's replay benchmark (the README
+MCAP (rosbags writer). This is the side-by-side figure of the replay benchmark (docs/benchmarks.md
 quotes the ratio); it is not meant to match hodyn's values (a window refit is not the streaming
 C4 quintic), only to do the same amount of work per sample the obvious way.
 

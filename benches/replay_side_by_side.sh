@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# Issue 4's replay benchmark side by side in one run: the criterion bench `replay` (7 joints,
+# The replay benchmark side by side in one run: the criterion bench `replay` (7 joints,
 # 20 000 samples, spline-only and full dynamics, MCAP read + write), then
 # benches/replay_rosbags_scipy.py (rosbags + scipy, a window refit per sample) on the same input
 # bag, and the ratios. Python: tests/interop/.venv (made by tests/interop/setup.sh if missing).

@@ -1,6 +1,6 @@
-//! Spline benchmarks (issue 2): streaming per-sample cost at several ring sizes, the naive
-//! per-sample batch refit of a 256-sample window, and the seeds' dense formulation solved by
-//! LU (faer) at n = 51, beside hodyn's O(n) batch fit of the same problem.
+//! Spline benchmarks: streaming per-sample cost at several ring sizes, the naive
+//! per-sample batch refit of a 256-sample window, and the interpolation paper's dense
+//! formulation solved by LU (faer) at n = 51, beside hodyn's O(n) batch fit of the same problem.
 //!
 //! Run: `cargo bench --features dense-reference --bench spline`.
 //! The dense system here is bench-only reference code: the product never builds it.
@@ -80,11 +80,12 @@ fn batch_refit(c: &mut Criterion) {
     );
 }
 
-/// The seeds' formulation (DESIGN.md §1, eqs. 24–50): per segment the four integration
-/// constants and the knot snaps as unknowns of one dense linear system — here in each
-/// segment's local variable (the seeds use global τ powers; the cost is the same). Unknowns:
+/// The formulation of the interpolation paper (eqs. (24)–(50), the system of eq. (32)): per
+/// segment the four integration constants and the knot snaps as unknowns of one dense linear
+/// system — here in each segment's local variable (the paper uses global τ powers; the cost is
+/// the same). Unknowns:
 /// c0..c3 of each of the n segments and M_0..M_(n−1) (M_n = 0: natural end), 5n in all; the
-/// seeds' count 5n−1 also takes M_0 as known. Equations: q, q', q'', q''' at t_0; q'' = a at
+/// paper's count 5n−1 also takes M_0 as known. Equations: q, q', q'', q''' at t_0; q'' = a at
 /// both ends of every segment; q, q', q''' continuous at interior knots.
 struct Dense {
     matrix: Mat<f64>,

@@ -8,8 +8,8 @@ Needs rclpy and hodyn_msgs: a ROS 2 install with hodyn_msgs built from msg/ (col
 repository's venv (`tests/interop/setup.sh`, then `. tests/interop/env.sh`).
 
 --feed resets the node's fit (~/reset, j3 at rest at 0) and publishes the fanuc-rotation motion
-of the seeds (joint j3, 0 → π rest to rest in 1.7 s, 52 acceleration samples) on
-joint_accelerations, as a sensor would; without it the script only
+of the acceleration-energies paper (joint j3, 0 → π rest to rest in 1.7 s, 52 acceleration
+samples) on joint_accelerations, as a sensor would; without it the script only
 listens and queries (a robot feeds the node). It prints what it got, and with --json one JSON
 object on stdout (tests/interop/test_example_query.py checks it).
 """

@@ -1,8 +1,8 @@
 <?xml version="1.0"?>
 <!--
-  The single rotating arm of the acceleration-energies seed (section 4, Fig. 4): the arm of a Fanuc
+  The single rotating arm of the acceleration-energies paper (section 4, Fig. 4): the arm of a Fanuc
   LR Mate 100iB turning about its third (horizontal) joint axis over (0, π) in 1.7 s, with a
-  mono-axial accelerometer on the arm. The seed's energies (eqs. 88-90) use
+  mono-axial accelerometer on the arm. The paper's energies (eqs. 88-90) use
   J = M3·x_C3² + M3·z_C3² + I_y about the joint's y axis; it gives no numbers. These are plausible
   estimates for the LR Mate 100iB forearm (a 5-6 kg class arm with 0.62 m reach, whose forearm and
   wrist weigh a few kg), not manufacturer data:

@@ -1,15 +1,16 @@
 <?xml version="1.0"?>
 <!--
-  The 2TR robot of the polynomial-interpolation seed (section 3, Fig. 1): two prismatic joints and
+  The 2TR robot of the interpolation paper (section 3, Fig. 1): two prismatic joints and
   one revolute joint.
     joint 1 (q1): prismatic along the world x axis; moves links 1, 2, 3 (M1 + M2 + M3)
     joint 2 (q2): prismatic along the vertical z axis (against gravity g); moves links 2, 3 (M2 + M3)
     joint 3 (q3): revolute about the vertical z axis; link 3 has mass M3, its COM at distance a2
                   from the axis (along link 3's x), inertia I_z about the vertical axis through its COM.
-  The seed gives no numbers; these are plausible values for a small Cartesian handling robot:
+  The paper gives no numbers; these are plausible values for a small Cartesian handling robot:
     M1 = 12 kg, M2 = 6.5 kg, M3 = 3.2 kg, a2 = 0.28 m, I_z = 0.045 kg·m²  (g = 9.81 m/s², along −z).
-  With gravity along −z and joint 3 vertical, gravity does no work on joint 3, as in the seed's
-  closed forms (DESIGN.md §2): Q2 = (M2 + M3)(q2'' + g), Q3 has no gravity term.
+  With gravity along −z and joint 3 vertical, gravity does no work on joint 3, as in the paper's
+  closed forms (eqs. (58)-(64); docs/design.md#torques-and-their-derivatives):
+  Q2 = (M2 + M3)(q2'' + g), Q3 has no gravity term.
   The inertias of links 1 and 2 about their own axes never matter (they only translate).
 -->
 <robot name="two_tr">

@@ -1,4 +1,4 @@
-//! Synthetic joint motions with exact derivatives: the seeds' experiments as sample streams.
+//! Synthetic joint motions with exact derivatives: the papers' experiments as sample streams.
 //!
 //! Each scenario is a deterministic function of time (and, for `noisy`, of a fixed seed), so
 //! the bags under `bags/` can be regenerated bit for bit and tests can compare fitted
@@ -52,7 +52,8 @@ fn differentiate(coeffs: &mut [f64]) {
 /// The scenarios of `hodyn synth`.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
 pub enum Scenario {
-    /// Single joint, 0 → π rest to rest in 1.7 s, 51 intervals of 1/30 s (the seed experiment).
+    /// Single joint, 0 → π rest to rest in 1.7 s, 51 intervals of 1/30 s (the experiment of the
+    /// acceleration-energies paper).
     FanucRotation,
     /// The same arm braking hard mid-motion: 0.12 s from full speed to rest.
     FanucSuddenStop,
@@ -62,7 +63,7 @@ pub enum Scenario {
     Noisy,
 }
 
-/// The Fanuc experiment's constants (acceleration-energies paper, section 5).
+/// The Fanuc experiment's constants (acceleration-energies paper, section 4).
 pub const FANUC_DURATION_S: f64 = 1.7;
 pub const FANUC_INTERVALS: usize = 51;
 pub const FANUC_ANGLE_RAD: f64 = std::f64::consts::PI;
@@ -175,7 +176,7 @@ pub fn peak_acceleration(amplitude: f64, duration_s: f64) -> f64 {
 /// `fanuc-sudden-stop`: the rest-to-rest law until [`SUDDEN_STOP_AT_S`], then a braking phase
 /// whose velocity is the quintic that takes (v, a, j) at the start of braking to (0, 0, 0) in
 /// [`SUDDEN_STOP_DURATION_S`]; at rest afterwards. Acceleration and jerk stay continuous, snap
-/// jumps: the seeds' "sudden motion".
+/// jumps: the acceleration-energies paper's "sudden motion".
 fn sudden_stop(t_s: f64) -> Derivatives {
     let t_b = SUDDEN_STOP_AT_S;
     if t_s <= t_b {

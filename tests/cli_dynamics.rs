@@ -1,4 +1,4 @@
-//! `hodyn dynamics`: the JSON contract of DESIGN.md §4 and the exit-2 cases.
+//! `hodyn dynamics`: the JSON contract of docs/interfaces.md and the exit-2 cases.
 
 use std::path::PathBuf;
 use std::process::{Command, Output};

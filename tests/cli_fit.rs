@@ -1,5 +1,5 @@
-//! `hodyn fit` end to end: the seeds' Table 1 through the binary, and every bad input of
-//! issue 2 item 5 → exit status 2 with one stderr line naming file, line and column.
+//! `hodyn fit` end to end: the interpolation paper's Table 1 through the binary, and every
+//! bad input of a CSV → exit status 2 with one stderr line naming file, line and column.
 
 use std::path::PathBuf;
 use std::process::{Command, Output};
@@ -70,7 +70,7 @@ fn table1_through_the_binary() {
                 .collect();
             assert_eq!(coeffs.len(), 6);
             for k in 0..6 {
-                // Issue 2: within 6e-4 of the printed values (ascending in JSON).
+                // Within 6e-4 of the printed values (ascending in JSON).
                 let expected = PRINTED[j][i][5 - k];
                 assert!(
                     (coeffs[k] - expected).abs() <= 6e-4,
@@ -262,8 +262,8 @@ fn unknown_option() {
 
 /// `--smoothing auto` through the CLI on the noisy benchmark motion (the `noisy` scenario: 0.5 %
 /// noise): knot snaps 24·c4 against the true snap on the interior [0.2 s, 1.5 s], rms relative
-/// to the peak. Issue 2's bound for the automatic mode is 15 % and 3× better than exact
-/// interpolation (the batch-level tests check the same on five seeds).
+/// to the peak. The bound for the automatic mode is 15 % and 3× better than exact
+/// interpolation (the batch-level tests check the same on five RNG seeds).
 #[test]
 fn smoothing_auto_beats_exact_interpolation_on_noisy_samples() {
     use hodyn::synth::{START_STAMP_NS, Scenario};

@@ -1,4 +1,4 @@
-//! The command line's own documentation and manners (issue 7, item 5):
+//! The command line's own documentation and manners:
 //! - every subcommand's `--help` has an example, and every example line runs (from a scratch
 //!   directory that sees the repository's data directories; the live ones, `serve` and `demo`, run
 //!   for a few seconds and are then stopped with SIGINT, which they must survive with status 0);
@@ -290,7 +290,7 @@ fn rust_log_is_honoured_by_every_subcommand_without_colour_codes() {
 
 /// Runs hodyn from the repository root; returns (exit code, stderr).
 fn fails(args: &[&str]) -> (Option<i32>, String) {
-    // Loopback and a private domain in case a failing run gets as far as DDS (DESIGN.md §6).
+    // Loopback and a private domain in case a failing run gets as far as DDS (docs/testing.md).
     let out = Command::new(hodyn_bin())
         .args(args)
         .current_dir(repo())

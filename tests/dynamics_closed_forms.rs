@@ -1,6 +1,7 @@
-//! The seeds' closed forms (DESIGN.md §2) against the engine, on the project's URDFs
+//! The papers' closed forms (interpolation paper, eqs. (58)–(64); acceleration-energies paper,
+//! eqs. (88)–(90)) against the engine, on the project's URDFs
 //! (robots/two_tr.urdf, robots/fanuc_arm.urdf), at 200+ random states each.
-//! Tolerance 1e-12 relative (absolute near zero), from issue 3.
+//! Tolerance 1e-12 relative (absolute near zero).
 
 mod dynamics_support;
 
@@ -74,7 +75,7 @@ fn two_tr_efforts_and_appell_function_match_the_seed() {
         let q1d = m * j1 - k * s * j3d - 3.0 * k * c * d3 * a3 + k * s * d3.powi(3);
         let q2d = m23 * j2;
         let q3d = j3 * j3d - k * s * j1 - k * c * d3 * a1;
-        // Q'' by differentiating Q' once more by hand (not in the seed; checked with the jets).
+        // Q'' by differentiating Q' once more by hand (not in the paper; checked with the jets).
         let q1dd = m * s1
             - k * (s * s3 + 4.0 * c * d3 * j3d + 3.0 * c * a3 * a3
                 - 6.0 * s * d3 * d3 * a3

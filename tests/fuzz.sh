@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# Bounded fuzzing (issue 6 item 5), run by tests/run.sh: builds every libFuzzer target in fuzz/
+# Bounded fuzzing, run by tests/run.sh: builds every libFuzzer target in fuzz/
 # and runs each for HODYN_FUZZ_SECONDS (default 20), starting from the committed seeds
 # (fuzz/corpus/<target>/ plus the repository's own sample files) and extending a working corpus
 # in fuzz/corpus-work/<target>/ (not committed). Exits non-zero on any crash, hang or invariant

@@ -23,7 +23,7 @@ const PLOTJUGGLER: &str = concat!(
     "/launch-configs/plotjuggler-layout.xml"
 );
 
-/// hodyn's topics under the root namespace (DESIGN.md §4) and their types.
+/// hodyn's topics under the root namespace (docs/interfaces.md) and their types.
 const TOPICS: [(&str, &str); 7] = [
     ("/joint_accelerations", JointAccelerations::TYPE_NAME),
     (

@@ -194,7 +194,7 @@ fn type_hashes_equal_what_rosidl_generates() {
 }
 
 /// tests/fixtures/bag/expected_type_hashes.json: the interop suite's extraction (real rosidl
-/// via the Python venv), copied from the `interop` branch when it is there.
+/// via the Python venv, tests/interop/test_hodyn_msgs.py).
 #[test]
 fn type_hashes_equal_the_interop_suites_extraction() {
     let path = root().join("tests/fixtures/bag/expected_type_hashes.json");

@@ -1,4 +1,4 @@
-//! The bad-input catalogue (issue 6, item 1) through `hodyn replay`: every kind of bad sample,
+//! The bad-input catalogue (docs/reliability.md) through `hodyn replay`: every kind of bad sample,
 //! inside an MCAP, between the valid samples of a clean stream (the 2TR motion with a real gap
 //! restart). Expected: each bad one rejected and counted by reason (closing summary and the
 //! `/diagnostics` written to OUT), the valid outputs identical to the clean stream's

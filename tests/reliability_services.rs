@@ -1,4 +1,4 @@
-//! Service requests at the pipeline level (issue 6, item 2): `~/evaluate` with 0, 1, the
+//! Service requests at the pipeline level (docs/reliability.md): `~/evaluate` with 0, 1, the
 //! maximum, 10^4 and 10^7 stamps, stamps outside the buffered range, unsorted and invalid ones;
 //! `~/get_segments` over huge ranges; `~/reset` with mismatched arrays. Expected: every reply
 //! within `MAX_REPLY_BYTES` of CDR, larger requests refused with `success = false` and a message

@@ -1,4 +1,4 @@
-//! Property tests (issue 2): C4 continuity, interpolation, streaming = batch of the history.
+//! Property tests: C4 continuity, interpolation, streaming = batch of the history.
 //!
 //! "Relative" here: a difference in derivative k of one joint is compared with the scale of
 //! that derivative over the fit, S_k = max over knots (both one-sided values) of |q^(k)|;

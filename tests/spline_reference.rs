@@ -1,4 +1,4 @@
-//! The seeds' Table 1 (DESIGN.md §1 "Reference case") and the benchmark motion.
+//! Table 1 of the interpolation paper (docs/validation.md) and the benchmark motion.
 
 use hodyn::spline::{Basis, BatchConfig, EndCondition, QuinticSpline, QuinticStream, StreamConfig};
 
@@ -42,7 +42,7 @@ fn assert_table(
     }
 }
 
-/// DESIGN.md §1: the exact fit, rounded to 4 decimals (so within 1e-4 incl. rounding 5e-5).
+/// The exact fit, rounded to 4 decimals (so within 1e-4 incl. rounding 5e-5).
 const EXACT_JOINT1: [[f64; 6]; 4] = [
     [0.7681, 0.0, 0.0, 0.0, 0.0, 0.0],
     [-2.3043, 2.3043, -0.6913, 0.1037, -0.0078, 0.0002],
@@ -50,7 +50,8 @@ const EXACT_JOINT1: [[f64; 6]; 4] = [
     [-0.7681, 2.3043, -2.7652, 1.6591, -0.4511, 0.0457],
 ];
 
-/// The paper's printed Table 1 (seeds/polynomial-interpolation-advanced-dynamics.txt), joint 1.
+/// The paper's printed Table 1 ("Polynomial Interpolation Functions in Advanced
+/// Dynamics"), joint 1.
 const PRINTED_JOINT1: [[f64; 6]; 4] = [
     [0.7681, 0.0, 0.0, 0.0, 0.0, 0.0],
     [-2.3045, 2.3045, -0.6913, 0.1037, -0.0077, 0.0002],
@@ -69,7 +70,7 @@ const PRINTED_JOINT2: [[f64; 6]; 4] = [
 #[test]
 fn table1_matches_the_printed_values_for_both_joints() {
     let fit = table1_fit();
-    // Issue 2: within 6e-4 of the printed table (the paper rounded its inputs; up to 5e-4).
+    // Within 6e-4 of the printed table (the paper rounded its inputs; up to 5e-4).
     assert_table(&fit, 0, &PRINTED_JOINT1, 6e-4, "printed joint 1");
     assert_table(&fit, 1, &PRINTED_JOINT2, 6e-4, "printed joint 2");
 }
@@ -77,7 +78,7 @@ fn table1_matches_the_printed_values_for_both_joints() {
 #[test]
 fn table1_matches_the_exact_table() {
     let fit = table1_fit();
-    // DESIGN.md's exact table is rounded to 4 decimals: 1e-4 covers the rounding.
+    // The exact table above is rounded to 4 decimals: 1e-4 covers the rounding.
     assert_table(&fit, 0, &EXACT_JOINT1, 1e-4, "exact joint 1");
     // Joint 2 is joint 1 scaled by 1.0973/0.7681 (linearity): compare scaled, same rounding
     // tolerance grown by the scale.
@@ -98,7 +99,7 @@ fn table1_matches_the_exact_table() {
     }
 }
 
-// ---- Benchmark motion (DESIGN.md §1) ----
+// ---- Benchmark motion (docs/design.md#the-leading-edge) ----
 
 const T_MOTION: f64 = 1.7;
 const INTERVALS: usize = 51;
@@ -150,7 +151,7 @@ fn benchmark_motion_batch_jerk_and_snap() {
         jerk_error / jerk_peak,
         100.0 * snap_error / snap_peak
     );
-    // Issue 2: jerk ≤ 1e-4 of peak, snap ≤ 0.3 % of peak on [0.2 s, 1.5 s].
+    // Jerk ≤ 1e-4 of peak, snap ≤ 0.3 % of peak on [0.2 s, 1.5 s].
     assert!(
         jerk_error <= 1e-4 * jerk_peak,
         "jerk error {jerk_error} vs peak {jerk_peak}"
@@ -187,7 +188,7 @@ fn benchmark_motion_streaming_snap_at_lag_0_and_1() {
         100.0 * lag0,
         100.0 * lag1
     );
-    // Issue 2: lag 0 within 2 % of peak, lag 1 within 0.3 %, over the whole run.
+    // Lag 0 within 2 % of peak, lag 1 within 0.3 %, over the whole run.
     assert!(lag0 <= 0.02, "lag 0 snap error {lag0}");
     assert!(lag1 <= 0.003, "lag 1 snap error {lag1}");
 }

@@ -1,4 +1,5 @@
-//! Smoothing mode (issue 2 item 4): the Reinsch cubic smoothing spline of the accelerations.
+//! Smoothing mode (docs/design.md#smoothing): the Reinsch cubic smoothing spline of the
+//! accelerations.
 
 use hodyn::spline::smoothing::{
     ReinschFactor, Smoothing, SmoothingError, StreamingSmoother, continuous_gain,
@@ -29,7 +30,7 @@ impl SplitMix64 {
     }
 }
 
-// ---------- the benchmark motion of DESIGN.md §1 ----------
+// ---------- the benchmark motion (docs/design.md#smoothing) ----------
 
 const T_MOTION_S: f64 = 1.7;
 const N_INTERVALS: usize = 51;
@@ -209,7 +210,7 @@ fn benchmark_rows(bench: &Benchmark) -> Vec<SeedRow> {
         .collect()
 }
 
-/// Issue 2 acceptance: true σ ≤ 8 %, automatic ≤ 15 % and ≥ 3× better than exact interpolation,
+/// The smoothing bounds: true σ ≤ 8 %, automatic ≤ 15 % and ≥ 3× better than exact interpolation,
 /// for every seed. GCV and the best fixed weight are reported, not asserted.
 #[test]
 fn benchmark_snap_error_per_seed() {
@@ -692,7 +693,7 @@ fn errors_name_what_and_where() {
 
 /// The difference-based σ estimate on non-uniform knots: smooth signal plus noise, n = 400.
 /// Its standard error is about sqrt(Σρ²/(2m)) ≤ sqrt(3.2/800) ≈ 6 % (ρ the correlation of
-/// overlapping differences); 15 % is 2.4 of those (and the seeds are fixed). A noise-free cubic
+/// overlapping differences); 15 % is 2.4 of those (and the RNG seeds are fixed). A noise-free cubic
 /// on non-uniform knots gives σ ≈ 0: its third and higher divided differences vanish.
 #[test]
 fn noise_estimate_on_non_uniform_knots() {

@@ -245,7 +245,7 @@ fn lag_output_equals_the_batch_fit_of_the_history() {
             for (j, d) in derivatives.iter().enumerate() {
                 let expected = fit.evaluate(j, times[knot]).unwrap();
                 for order in 0..6 {
-                    // Issue 2: settled parts within 1e-9 relative; the provisional tail is the
+                    // Settled parts within 1e-9 relative; the provisional tail is the
                     // same arithmetic as the batch (rounding only).
                     assert!(
                         (d[order] - expected[order]).abs() <= 1e-9 * scale[j][order],

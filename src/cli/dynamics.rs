@@ -1,4 +1,4 @@
-//! `hodyn dynamics`: efforts, their derivatives and the energies of one state (DESIGN.md §4).
+//! `hodyn dynamics`: efforts, their derivatives and the energies of one state (docs/interfaces.md).
 //!
 //! State JSON: `{"name":[…],"q":[…],"qd":[…],"qdd":[…],"qddd":[…],"qdddd":[…]}`. `name` and `q`
 //! are required; a missing derivative array means zeros. `name` must list exactly the model's

@@ -23,14 +23,14 @@ use serde::Serialize;
 #[derive(Debug, clap::Args)]
 #[command(after_help = "\
 CSV: header `t,<joint>,...`; rows of t (s, strictly increasing) and one acceleration per joint.
-Defaults: --start jerk=0 (the robot starts at rest, as in the seeds) and --end not-a-knot
-(assumes nothing about how the recording ends; the live node's default leading edge). The seeds'
-Table 1 uses --start jerk=0 --end snap=0. Not-a-knot needs one extra interval per end
+Defaults: --start jerk=0 (the robot starts at rest, as in the papers) and --end not-a-knot
+(assumes nothing about how the recording ends; the live node's default leading edge). Table 1 of the
+interpolation paper uses --start jerk=0 --end snap=0. Not-a-knot needs one extra interval per end
 (both ends not-a-knot: at least 4 samples).
 Coefficients: ascending powers of (t - t0) for --basis local, of t for --basis global.
 
 Examples (from the repository root):
-  hodyn fit tests/fixtures/fit/table1.csv --end snap=0 --basis global   # the seeds' Table 1
+  hodyn fit tests/fixtures/fit/table1.csv --end snap=0 --basis global   # interpolation paper, Table 1
   hodyn fit examples/fanuc_noisy.csv --smoothing auto --json            # noisy samples, smoothed")]
 pub struct FitArgs {
     /// CSV file of acceleration samples.

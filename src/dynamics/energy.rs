@@ -1,4 +1,5 @@
-//! Kinetic energy and acceleration energies of any order from jet kinematics (DESIGN.md §2):
+//! Kinetic energy and acceleration energies of any order from jet kinematics
+//! (acceleration-energies paper, eq. (81); docs/design.md#energies):
 //! `E^(p) = ½ Σ_i [ M_i |c_i^(p+1)|² + tr(R_i^(p+1) · Ip_i · R_i^(p+1)ᵀ) ]`.
 
 use super::error::DynamicsError;

@@ -1,4 +1,5 @@
-//! Rigid-body dynamics on jets: URDF model, kinematics, RNEA, acceleration energies (DESIGN.md §2).
+//! Rigid-body dynamics on jets: URDF model, kinematics, RNEA, acceleration energies
+//! (docs/design.md#dynamics-on-jets).
 //!
 //! [`Model`] (what the robot is, immutable, from a URDF) is separate from [`Data`] (the
 //! preallocated workspace of one evaluation), as in Pinocchio. The algorithms are written once,

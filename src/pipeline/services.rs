@@ -1,8 +1,8 @@
 //! The services' logic (`~/evaluate`, `~/get_segments`, `~/reset`), bounded and never failing
 //! on bad requests: those get `success = false` and a message naming the problem.
 //!
-//! Reply size: a reply must stay below DDS fragmentation trouble (DESIGN.md §5: samples over
-//! 64 KB have had bugs), so a request whose reply would exceed [`MAX_REPLY_BYTES`] of CDR is
+//! Reply size: a reply must stay below DDS fragmentation trouble (docs/reliability.md: samples
+//! over 64 KB have had bugs), so a request whose reply would exceed [`MAX_REPLY_BYTES`] of CDR is
 //! refused; [`Pipeline::reply_limits`] says how many stamps / segments that allows for the
 //! tracked joints (the 7-joint fixture arm with a model: 50–51 stamps, depending on the
 //! frame_id length, and 702 segments).

@@ -3,12 +3,13 @@
 use std::fmt;
 use std::str::FromStr;
 
-/// What is prescribed at one end of the fit (DESIGN.md §1).
+/// What is prescribed at one end of the fit (docs/design.md#end-conditions).
 ///
 /// q'' is a cubic spline through the acceleration samples, so each end needs one extra
 /// condition:
 /// - [`EndCondition::Jerk`]: q''' given there (clamped; rest-to-rest start: `Jerk(0.0)`).
-/// - [`EndCondition::Snap`]: q'''' given there (`Snap(0.0)` is the natural end of the seeds).
+/// - [`EndCondition::Snap`]: q'''' given there (`Snap(0.0)` is the natural end of the
+///   interpolation paper, eq. (25)).
 /// - [`EndCondition::NotAKnot`]: q''''' (crackle) continuous across the first (or last)
 ///   interior knot, i.e. the first (last) two segments share one cubic of q''.
 #[derive(Debug, Clone, Copy, PartialEq)]

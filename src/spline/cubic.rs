@@ -82,8 +82,9 @@ pub struct CubicConfig {
     pub max_unsettled: usize,
 }
 
-/// The exact interpolating cubic spline of the accelerations (DESIGN.md §1), solved by a
-/// Thomas sweep that grows by one row per knot.
+/// The exact interpolating cubic spline of the accelerations
+/// (docs/design.md#the-acceleration-spline), solved by a Thomas sweep that grows by one row per
+/// knot.
 ///
 /// Forward elimination turns row k into M_k = d'_k − c'_k·M_(k+1). The newest knot's snap
 /// M_n comes from the leading-edge condition (a temporary last row), and back-substitution

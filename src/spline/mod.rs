@@ -1,4 +1,5 @@
-//! C4 quintic splines through acceleration samples (DESIGN.md §1).
+//! C4 quintic splines through acceleration samples (docs/design.md#the-acceleration-spline;
+//! interpolation paper, eqs. (24)–(50)).
 //!
 //! q'' is a cubic spline through (or, smoothing, near) the samples (t_i, a_i); its second
 //! derivative is the snap q'''' and its first the jerk q'''. q' and q are its running

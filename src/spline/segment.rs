@@ -11,7 +11,8 @@ pub enum Basis {
     /// (`hodyn_msgs/Segment`).
     #[default]
     Local,
-    /// Ascending powers of the global time t (the seeds' Table 1 prints these, highest first).
+    /// Ascending powers of the global time t (the interpolation paper's Table 1 prints these,
+    /// highest first).
     /// Badly conditioned far from t = 0: for display and comparison only.
     Global,
 }
@@ -19,9 +20,9 @@ pub enum Basis {
 /// Local coefficients `[c0, …, c5]` of q(s) = Σ c_k s^k, s = t − start, on one segment.
 pub type LocalCoefficients = [f64; 6];
 
-/// Builds the local coefficients of the quintic on one segment (DESIGN.md §1) from the
-/// state at its start (q, q', q'' = `acceleration_start`), the acceleration at its end and
-/// the knot snaps at both ends; `duration` is the segment length h in seconds.
+/// Builds the local coefficients of the quintic on one segment
+/// (docs/design.md#the-acceleration-spline) from the state at its start (q, q',
+/// q'' = `acceleration_start`), the acceleration at its end and the knot snaps at both ends; `duration` is the segment length h in seconds.
 pub fn local_coefficients(
     position: f64,
     velocity: f64,

@@ -497,7 +497,8 @@ impl<S: AccelerationSpline> QuinticStream<S> {
             let (a0, a1) = (s.values_at(segment - 1), s.values_at(segment));
             let (m0, m1) = (s.snaps_at(segment - 1), s.snaps_at(segment));
             for (j, d) in out.iter_mut().enumerate() {
-                // q(h) − q(0) and q'(h) − q'(0) of the segment quintic (DESIGN.md §1).
+                // q(h) − q(0) and q'(h) − q'(0) of the segment quintic
+                // (docs/design.md#the-acceleration-spline).
                 d[0] += d[1] * h + h2 * (2.0 * a0[j] + a1[j]) / 6.0
                     - h4_360 * (8.0 * m0[j] + 7.0 * m1[j]);
                 d[1] += h * (a0[j] + a1[j]) / 2.0 - h3_24 * (m0[j] + m1[j]);

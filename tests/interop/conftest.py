@@ -10,7 +10,7 @@ from pathlib import Path
 
 import pytest
 
-# Network rule (DESIGN.md §6), enforced here too so that a hand-run `pytest` under env.sh cannot
+# Network rule (docs/testing.md), enforced here too so that a hand-run `pytest` under env.sh cannot
 # start an rclpy participant that discovers beyond this machine. Must precede any rclpy import.
 os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
 os.environ.setdefault("ROS_DOMAIN_ID", str(os.getpid() % 100 + 1))

@@ -1,7 +1,7 @@
 # Environment for the interop venv (source it: `. tests/interop/env.sh`), as a ROS 2 install's
 # setup.bash would give: the venv's python and cmake first on PATH, the ament prefix (the ros-jazzy
 # wheels and hodyn_msgs are installed into the venv prefix), the shared libraries of the wheels.
-# Also the network rule of DESIGN.md §6 for every rclpy process started from here: discovery on
+# Also the network rule of docs/testing.md for every rclpy process started from here: discovery on
 # localhost only and a private domain id (kept if the caller already chose one).
 _hodyn_interop_dir="$(cd "$(dirname "${BASH_SOURCE[0]:-$0}")" && pwd)"
 export VIRTUAL_ENV="$_hodyn_interop_dir/.venv"

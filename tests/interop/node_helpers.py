@@ -15,7 +15,7 @@ from pathlib import Path
 
 from conftest import REPO_ROOT
 
-# fanuc-rotation (DESIGN.md / src/synth.rs): joint j3, 0 → π rest to rest in 1.7 s, 51 intervals.
+# fanuc-rotation (src/synth.rs): joint j3, 0 → π rest to rest in 1.7 s, 51 intervals.
 FANUC_DURATION_S = 1.7
 FANUC_INTERVALS = 51
 START_STAMP_NS = 1_767_225_600_000_000_000
@@ -113,7 +113,7 @@ def wait_for(predicate, timeout_s: float, executors=(), step_s: float = 0.05) ->
     return predicate()
 
 
-# Discovery on loopback (DESIGN.md §6: no multicast, unicast announcements to 127.0.0.1 only).
+# Discovery on loopback (docs/testing.md: no multicast, unicast announcements to 127.0.0.1 only).
 # RustDDS 0.15 announces its participant (SPDP) 100 ms after it starts and then only every 10 s
 # (SPDP_PUBLISH_PERIOD in rustdds/src/discovery/discovery.rs); when it first hears a new
 # participant it answers once, 10 ms later. Fast DDS announces 5 times in its first ~0.5 s,
@@ -169,7 +169,7 @@ def start_in_turn(nodes: dict, status_of, executors) -> float:
 
 
 def call_with_retry(executor, client, request, attempts: int = 10, per_call_s: float = 1.5):
-    """The first call right after discovery is sometimes lost (DESIGN.md §5): retry (rclpy)."""
+    """The first call right after discovery is sometimes lost (docs/reliability.md): retry."""
     assert client.wait_for_service(timeout_sec=10.0), f"service {client.srv_name} not discovered"
     return retry_future(
         executor, lambda: client.call_async(request), client.srv_name, attempts, per_call_s, client.remove_pending_request
@@ -178,8 +178,8 @@ def call_with_retry(executor, client, request, attempts: int = 10, per_call_s: f
 
 def retry_future(executor, start, what: str, attempts: int = 10, per_call_s: float = 1.5, abandon=None):
     """An rclpy call that returns a Future (start(), e.g. a client's call_async or an
-    AsyncParameterClient method), retried as DESIGN.md §5 says; abandon(future) (if given) drops
-    an unanswered attempt. The result, or AssertionError naming `what`."""
+    AsyncParameterClient method), retried as docs/reliability.md says; abandon(future) (if given)
+    drops an unanswered attempt. The result, or AssertionError naming `what`."""
     pending = []
 
     def send(_attempt: int) -> None:
@@ -200,7 +200,7 @@ def retry_future(executor, start, what: str, attempts: int = 10, per_call_s: flo
 
 
 def retry_request(send, poll, attempts: int = 10, per_call_s: float = 1.5, what: str = "request"):
-    """Any DDS stack's request/reply with the retry of DESIGN.md §5 (the first request right
+    """Any DDS stack's request/reply with the retry of docs/reliability.md (the first request right
     after discovery is sometimes lost): send(attempt) sends request number attempt (0, 1, …);
     poll(attempt) returns its reply or None (and does the spinning or sleeping). Each attempt
     waits per_call_s; no answer after `attempts` → AssertionError naming `what`."""

@@ -41,7 +41,7 @@ class JointState:
         )
 
     def to_json(self, names: list[str]) -> dict:
-        """The `hodyn dynamics --state` document (DESIGN.md §4)."""
+        """The `hodyn dynamics --state` document (docs/interfaces.md)."""
         return {
             "name": list(names),
             "q": self.q.tolist(),
@@ -191,7 +191,7 @@ class PinocchioArm:
         return out
 
     def _body_energy(self, jid: int, com_derivative: np.ndarray, rotation_derivative: np.ndarray) -> float:
-        """½ [M |c^(k)|² + tr(R^(k) Ip R^(k)ᵀ)], Ip = ½ tr(I) 1 − I about the COM (DESIGN.md §2)."""
+        """½ [M |c^(k)|² + tr(R^(k) Ip R^(k)ᵀ)], Ip = ½ tr(I) 1 − I about the COM (energies paper, eq. (81))."""
         inertia = self.model.inertias[jid]
         rotational = inertia.inertia
         planar = 0.5 * np.trace(rotational) * np.eye(3) - rotational

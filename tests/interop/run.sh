@@ -4,7 +4,7 @@
 #   1. tests/interop/setup.sh   the pinned venv + hodyn_msgs (fast when nothing changed)
 #   2. cargo build --release --locked   (honours CARGO_TARGET_DIR, else target/)
 #   3. pytest -q tests/interop, with HODYN_BIN pointing at the binary.
-# Network rule (DESIGN.md §6): pytest and every process it starts get
+# Network rule (docs/testing.md): pytest and every process it starts get
 # ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST and a private ROS_DOMAIN_ID (1..100, from the PID, unless
 # set). When we may (root, `unshare` and `ip` present, namespaces allowed), pytest runs inside a
 # private network namespace with only loopback up, where nothing can leave the machine at all.

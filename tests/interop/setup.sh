@@ -49,7 +49,7 @@ if [ "$(cat "$stamp_requirements" 2>/dev/null)" != "$requirements_hash" ]; then
     _ROS_WHEELS_BOOTSTRAP_COMPLETE=1 "$venv/bin/python" -m pip install --quiet --no-input \
         --disable-pip-version-check -r "$here/requirements.txt"
 
-    # Trap 1 of DESIGN.md §5: the message wheels' CMake exports hard-code the include dirs of the
+    # The message wheels' CMake exports hard-code the include dirs of the
     # manylinux build image. Point them at this interpreter's headers and the venv's numpy.
     python_include="$("$venv/bin/python" -c 'import sysconfig; print(sysconfig.get_paths()["include"])')"
     numpy_include="$(_ROS_WHEELS_BOOTSTRAP_COMPLETE=1 "$venv/bin/python" -c 'import numpy; print(numpy.get_include())')"

@@ -1,9 +1,9 @@
-"""Faults of a live `hodyn serve` (issue #6 item 3; the SIGKILL case is also issue #4's), with real
+"""Faults of a live `hodyn serve` (docs/reliability.md), with real
 processes: an rclpy publisher (its own DDS participant), the node as a subprocess, and the
 recording read afterwards by hodyn (`hodyn recover`) and by the independent Python readers
 (`mcap`, `rosbags`).
 
-- SIGKILL mid-run: ≤ 200 ms of input lost (issue #4/#6 bound; the recorder flushes every 100 ms),
+- SIGKILL mid-run: ≤ 200 ms of input lost (the bound; the recorder flushes every 100 ms),
   the recorded inputs are exactly a prefix of what was published, `hodyn recover` makes the file
   whole (complete for hodyn's reader, summary present for mcap, every message in both readers).
 - SIGTERM / SIGINT: exit 0, the file is finished (summary + footer, no recovery needed) and holds
@@ -56,7 +56,7 @@ from node_helpers import (
     warmup_stamp_ns,
 )
 
-# The bound of issues #4 and #6: a SIGKILL loses at most this much of the input.
+# The recorder's bound (docs/reliability.md): a SIGKILL loses at most this much of the input.
 MAX_LOSS_MS = 200.0
 LAG_SAMPLES = 1  # the default spline.lag_samples: outputs trail the input by one sample
 

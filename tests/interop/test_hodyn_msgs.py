@@ -1,5 +1,5 @@
 """hodyn_msgs, built from msg/ with rosidl (setup.sh), as rclpy sees it: every type imports, its
-fields are those of the interface contract (DESIGN.md §4), the RIHS01 type hashes equal the
+fields are those of the interface contract (docs/interfaces.md), the RIHS01 type hashes equal the
 committed reference (expected_type_hashes.json, which the Rust bag writer is checked against) and
 an independent implementation (rosbags), and a JointAccelerations goes over DDS between two rclpy
 participants (Fast DDS, localhost discovery only)."""
@@ -17,7 +17,7 @@ import pytest
 import extract_type_hashes
 from conftest import INTEROP_DIR, REPO_ROOT, spin_until, venv_prefix
 
-# The contract of DESIGN.md §4, in rosidl's spelling (get_fields_and_field_types()).
+# The contract of docs/interfaces.md, in rosidl's spelling (get_fields_and_field_types()).
 SEQ_F64, SEQ_STR = "sequence<double>", "sequence<string>"
 HEADER, TIME = "std_msgs/Header", "builtin_interfaces/Time"
 CONTRACT = {

@@ -27,7 +27,7 @@ from node_helpers import (
 )
 
 NS = "/cyc"
-# DESIGN.md §5: loopback only, no multicast, unicast discovery to 127.0.0.1.
+# docs/testing.md: loopback only, no multicast, unicast discovery to 127.0.0.1.
 CYCLONE_LOOPBACK = (
     "<CycloneDDS><Domain id='any'><General><Interfaces>"
     "<NetworkInterface address='127.0.0.1' multicast='false'/></Interfaces>"

@@ -211,7 +211,7 @@ def test_topics_services_parameters_graph_and_replay(live_node, rclpy_contexts, 
     params = AsyncParameterClient(peer, f"{NS}/hodyn")
     assert params.wait_for_services(timeout_sec=10.0)
 
-    # Each parameter service is called for the first time here: retried (DESIGN.md §5).
+    # Each parameter service is called for the first time here: retried (docs/reliability.md).
     listed = retry_future(executor, params.list_parameters, "list_parameters").result.names
     for name in ("spline.lag_samples", "input.max_gap", "record.path", "use_sim_time", "robot_description_file"):
         assert name in listed, (name, listed)

@@ -1,6 +1,6 @@
 """`hodyn dynamics` against Pinocchio (an independent rigid-body dynamics library) on real URDFs
 that nobody in this project wrote: Franka Panda (7-DOF arm, fingers locked at 0) and UR5, from the
-PyPI package example-robot-data, loaded from the venv (not copied into the repo). Issue 3.
+PyPI package example-robot-data, loaded from the venv (not copied into the repo).
 
 Per robot, 20 random states (fixed seed) of (q, q', q'', q''', q''''):
   Q            vs pin.rnea                                        ≤ 1e-9 relative
@@ -48,10 +48,10 @@ QD_MAX, QDD_MAX, QDDD_MAX, QDDDD_MAX = 2.0, 5.0, 20.0, 100.0
 # at 1e-3 s it was ~4e-10 relative on these robots in the ranges above, rounding ~1e-12.
 RICHARDSON_STEP = 1e-3
 
-TOL_Q = 1e-9  # issue 3
-TOL_QD = 1e-9  # issue 3
-TOL_QDD = 1e-7  # issue 3
-TOL_E0 = 1e-10  # issue 3
+TOL_Q = 1e-9  # the Pinocchio agreement bound (docs/validation.md)
+TOL_QD = 1e-9  # the Pinocchio agreement bound (docs/validation.md)
+TOL_QDD = 1e-7  # the Pinocchio agreement bound (docs/validation.md)
+TOL_E0 = 1e-10  # the Pinocchio agreement bound (docs/validation.md)
 TOL_E1 = 1e-10  # exact reference, like E^(0)
 TOL_E23 = 1e-7  # Richardson references, like Q''
 # Richardson steps of the E^(2) (first difference) and E^(3) (second difference) references;
@@ -136,7 +136,7 @@ def hodyn_outputs(case: Case, hodyn_bin: Path, tmp_path_factory) -> list[dict]:
 
 
 def test_reference_gravity_matches_hodyn_default(case: Case):
-    """hodyn's default gravity is (0, 0, −9.81) (DESIGN.md §4); so must the reference's be."""
+    """hodyn's default gravity is (0, 0, −9.81) (docs/interfaces.md); so must the reference's be."""
     np.testing.assert_array_equal(case.arm.model.gravity.linear, [0.0, 0.0, -9.81])
 
 

@@ -1,4 +1,4 @@
-"""The bad-input catalogue (issue 6, item 1) over DDS, from real rclpy, to running `hodyn serve`
+"""The bad-input catalogue (docs/reliability.md) over DDS, from real rclpy, to running `hodyn serve`
 nodes (loopback, private domain): the half that complements tests/reliability_replay.rs.
 
 - Catalogue: two nodes side by side, /clean gets a clean stream (the 2TR robot, 3 joints, a real

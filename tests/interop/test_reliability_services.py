@@ -1,4 +1,4 @@
-"""Service requests over DDS (issue 6, item 2), from real rclpy to a running `hodyn serve` (the
+"""Service requests over DDS (docs/reliability.md), from real rclpy to a running `hodyn serve` (the
 2TR robot, loopback, private domain): ~/evaluate with 0, 1, the maximum, 10^4 and 10^7 stamps,
 stamps outside the buffered range, unsorted and invalid stamps; ~/get_segments over huge ranges;
 ~/reset with mismatched arrays. Expected: bounded replies (the pipeline refuses, with
