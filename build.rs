@@ -2,6 +2,9 @@
 //! single source of truth) and the vendored ROS 2 Jazzy dependencies in `src/msgs/ros/`.
 //! The generator itself lives in `src/msgs/idl/`.
 
+// A build script reports failure by panicking with its message: `expect` is its error path.
+#![allow(clippy::expect_used)]
+
 #[path = "src/msgs/idl/mod.rs"]
 mod idl;
 
@@ -29,6 +32,18 @@ fn package_name(package_xml: &Path) -> String {
         .find("</name>")
         .unwrap_or_else(|| panic!("{}: no </name>", package_xml.display()));
     text[start..start + end].trim().to_string()
+}
+
+/// An error and its sources, `: `-separated (each level's Display omits its source's text).
+fn chain(error: &dyn std::error::Error) -> String {
+    let mut text = error.to_string();
+    let mut source = error.source();
+    while let Some(cause) = source {
+        text.push_str(": ");
+        text.push_str(&cause.to_string());
+        source = cause.source();
+    }
+    text
 }
 
 fn main() {
@@ -78,8 +93,8 @@ fn main() {
         });
     }
 
-    let interfaces = idl::load(&messages, &services).unwrap_or_else(|e| panic!("{e}"));
-    let code = idl::generate(&interfaces).unwrap_or_else(|e| panic!("{e}"));
+    let interfaces = idl::load(&messages, &services).unwrap_or_else(|e| panic!("{}", chain(&e)));
+    let code = idl::generate(&interfaces).unwrap_or_else(|e| panic!("{}", chain(&e)));
     let out = PathBuf::from(std::env::var("OUT_DIR").expect("cargo sets OUT_DIR")).join("msgs.rs");
     std::fs::write(&out, code).unwrap_or_else(|e| panic!("writing {}: {e}", out.display()));
 }

@@ -314,10 +314,9 @@ fn plotjuggler_layout_refers_to_existing_topics_and_fields() {
             && depth
                 .checked_sub(1)
                 .is_some_and(|parent| depth_of_splitter.last() == Some(&parent))
+            && let Some(top) = splitters.last_mut()
         {
-            if let Some(top) = splitters.last_mut() {
-                top.2 += 1;
-            }
+            top.2 += 1;
         }
         match name.as_str() {
             "DockSplitter" => {

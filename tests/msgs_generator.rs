@@ -109,7 +109,7 @@ fn a_missing_dependency_is_reported_with_its_referrer() {
         messages: vec![def],
         services: vec![],
     };
-    let err = idl::generate(&interfaces).unwrap_err();
+    let err = idl::generate(&interfaces).unwrap_err().to_string();
     assert!(
         err.contains("msg/T.msg") && err.contains("other_pkg/msg/Missing"),
         "{err}"

@@ -14,9 +14,10 @@ use super::ParameterValue;
 /// Why a parameter file could not be read; every variant names the file.
 #[derive(Debug, thiserror::Error)]
 pub enum ParamsFileError {
-    #[error("{file}: cannot read: {source}")]
+    #[error("{file}: cannot read")]
     Io {
         file: String,
+        #[source]
         source: std::io::Error,
     },
     #[error("{file}:{line}:{column}: not valid YAML: {message}")]
@@ -26,8 +27,55 @@ pub enum ParamsFileError {
         column: usize,
         message: String,
     },
-    #[error("{file}: {message}")]
-    Structure { file: String, message: String },
+    #[error("{file}: {problem}")]
+    Structure {
+        file: String,
+        problem: StructureProblem,
+    },
+}
+
+/// What is wrong with the shape of a parameter file.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum StructureProblem {
+    #[error("the top level must map node names to `ros__parameters`")]
+    TopLevel,
+    #[error("node key {0} is not a string")]
+    NodeKey(String),
+    #[error("node `{0}` has no `ros__parameters` map")]
+    NoParameters(String),
+    #[error("node `{node}`: parameter name {key} under `{prefix}` is not a string")]
+    Name {
+        node: String,
+        key: String,
+        prefix: String,
+    },
+    #[error("node `{node}`: parameter `{name}`: {problem}")]
+    Value {
+        node: String,
+        name: String,
+        problem: ValueProblem,
+    },
+}
+
+/// Why one YAML value is not a parameter value.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum ValueProblem {
+    #[error("cannot read {0} as a number")]
+    NotANumber(String),
+    #[error("has no value")]
+    NoValue,
+    #[error("unsupported value {0}")]
+    Unsupported(String),
+    #[error("has an element that is not a number")]
+    ElementNotANumber,
+    #[error("arrays must hold values of one type (bool, integer, double or string)")]
+    MixedArray,
+}
+
+/// Where [`flatten`] failed, before the node's name is known to it.
+enum FlattenError {
+    Name { key: String, prefix: String },
+    Value { name: String, problem: ValueProblem },
 }
 
 /// Parameters found for one node, flattened, in the order of the file.
@@ -52,18 +100,16 @@ pub fn parse(text: &str, file: &str, node_fqn: &str) -> Result<FlatParameters, P
         column: e.marker().col() + 1,
         message: e.info().to_owned(),
     })?;
-    let structure = |message: String| ParamsFileError::Structure {
+    let structure = |problem: StructureProblem| ParamsFileError::Structure {
         file: file.to_owned(),
-        message,
+        problem,
     };
     let mut out = FlatParameters::new();
     let Some(root) = docs.first() else {
         return Ok(out);
     };
     let Yaml::Hash(nodes) = root else {
-        return Err(structure(
-            "the top level must map node names to `ros__parameters`".to_owned(),
-        ));
+        return Err(structure(StructureProblem::TopLevel));
     };
     let node_name = node_fqn.rsplit('/').next().unwrap_or(node_fqn);
     let matches = |key: &str| {
@@ -76,7 +122,7 @@ pub fn parse(text: &str, file: &str, node_fqn: &str) -> Result<FlatParameters, P
     for pass_wildcard in [true, false] {
         for (key, body) in nodes {
             let Some(key) = key.as_str() else {
-                return Err(structure(format!("node key {key:?} is not a string")));
+                return Err(structure(StructureProblem::NodeKey(format!("{key:?}"))));
             };
             let is_wildcard = key.trim() == "/**" || key.trim() == "**";
             if is_wildcard != pass_wildcard || !(is_wildcard || matches(key)) {
@@ -90,17 +136,27 @@ pub fn parse(text: &str, file: &str, node_fqn: &str) -> Result<FlatParameters, P
                 _ => None,
             };
             let Some(params) = params else {
-                return Err(structure(format!(
-                    "node `{key}` has no `ros__parameters` map"
-                )));
+                return Err(structure(StructureProblem::NoParameters(key.to_owned())));
             };
-            flatten(params, "", &mut out).map_err(|m| structure(format!("node `{key}`: {m}")))?;
+            flatten(params, "", &mut out).map_err(|e| {
+                let node = key.to_owned();
+                structure(match e {
+                    FlattenError::Name { key, prefix } => {
+                        StructureProblem::Name { node, key, prefix }
+                    }
+                    FlattenError::Value { name, problem } => StructureProblem::Value {
+                        node,
+                        name,
+                        problem,
+                    },
+                })
+            })?;
         }
     }
     Ok(out)
 }
 
-fn flatten(value: &Yaml, prefix: &str, out: &mut FlatParameters) -> Result<(), String> {
+fn flatten(value: &Yaml, prefix: &str, out: &mut FlatParameters) -> Result<(), FlattenError> {
     match value {
         Yaml::Hash(map) => {
             for (key, child) in map {
@@ -108,9 +164,10 @@ fn flatten(value: &Yaml, prefix: &str, out: &mut FlatParameters) -> Result<(), S
                     Yaml::String(s) => s.clone(),
                     Yaml::Integer(i) => i.to_string(),
                     other => {
-                        return Err(format!(
-                            "parameter name {other:?} under `{prefix}` is not a string"
-                        ));
+                        return Err(FlattenError::Name {
+                            key: format!("{other:?}"),
+                            prefix: prefix.to_owned(),
+                        });
                     }
                 };
                 let full = if prefix.is_empty() {
@@ -124,31 +181,34 @@ fn flatten(value: &Yaml, prefix: &str, out: &mut FlatParameters) -> Result<(), S
         }
         Yaml::Null if prefix.is_empty() => Ok(()),
         leaf => {
-            let parsed = leaf_value(leaf).map_err(|m| format!("parameter `{prefix}`: {m}"))?;
+            let parsed = leaf_value(leaf).map_err(|problem| FlattenError::Value {
+                name: prefix.to_owned(),
+                problem,
+            })?;
             out.insert(prefix.to_owned(), parsed);
             Ok(())
         }
     }
 }
 
-fn leaf_value(leaf: &Yaml) -> Result<ParameterValue, String> {
+pub(crate) fn leaf_value(leaf: &Yaml) -> Result<ParameterValue, ValueProblem> {
     Ok(match leaf {
         Yaml::Boolean(b) => ParameterValue::Bool(*b),
         Yaml::Integer(i) => ParameterValue::Integer(*i),
         Yaml::Real(_) => ParameterValue::Double(
             leaf.as_f64()
-                .ok_or_else(|| format!("cannot read {leaf:?} as a number"))?,
+                .ok_or_else(|| ValueProblem::NotANumber(format!("{leaf:?}")))?,
         ),
         Yaml::String(s) => ParameterValue::String(s.clone()),
         Yaml::Array(items) => array_value(items)?,
-        Yaml::Null => return Err("has no value".to_owned()),
-        other => return Err(format!("unsupported value {other:?}")),
+        Yaml::Null => return Err(ValueProblem::NoValue),
+        other => return Err(ValueProblem::Unsupported(format!("{other:?}"))),
     })
 }
 
 /// Arrays must be homogeneous, except that integers in a list of numbers are widened to doubles:
 /// people write `gravity: [0, 0, -9.81]`, and widening an integer loses nothing.
-fn array_value(items: &[Yaml]) -> Result<ParameterValue, String> {
+fn array_value(items: &[Yaml]) -> Result<ParameterValue, ValueProblem> {
     let all = |pred: fn(&Yaml) -> bool| items.iter().all(pred);
     if items.is_empty() {
         // An empty YAML list has no element type; rcl rejects it, we take it as "unset" strings.
@@ -172,7 +232,7 @@ fn array_value(items: &[Yaml]) -> Result<ParameterValue, String> {
                 _ => y.as_f64(),
             })
             .collect::<Option<Vec<f64>>>()
-            .ok_or("has an element that is not a number")?;
+            .ok_or(ValueProblem::ElementNotANumber)?;
         return Ok(ParameterValue::DoubleArray(values));
     }
     if all(|y| matches!(y, Yaml::String(_))) {
@@ -183,7 +243,7 @@ fn array_value(items: &[Yaml]) -> Result<ParameterValue, String> {
                 .collect(),
         ));
     }
-    Err("arrays must hold values of one type (bool, integer, double or string)".to_owned())
+    Err(ValueProblem::MixedArray)
 }
 
 #[cfg(test)]

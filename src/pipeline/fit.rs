@@ -3,8 +3,8 @@
 
 use crate::config::{EndKind, HodynConfig};
 use crate::spline::cubic::{AccelerationSpline, InterpolatingSpline};
-use crate::spline::error::SplineError;
-use crate::spline::smoothing::Smoothing;
+use crate::spline::error::{SplineError, StreamError};
+use crate::spline::smoothing::{Smoothing, SmoothingError};
 use crate::spline::{EndCondition, QuinticStream, SmoothedStream, StreamConfig};
 
 /// Cap on unsettled knots with smoothing: the decay bound settles within ~40 knots at the
@@ -120,21 +120,36 @@ pub fn stream_config(
     stream
 }
 
+/// Why a fit could not be built from its settings.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum FitError {
+    #[error(transparent)]
+    Spline(#[from] SplineError),
+    #[error(transparent)]
+    Smoothing(#[from] SmoothingError),
+    #[error(transparent)]
+    Stream(#[from] StreamError),
+}
+
 /// A new fit: exact when `lambdas` is `None`, smoothed with those λ otherwise.
-pub fn new_fit(stream: StreamConfig, lambdas: Option<&[f64]>) -> Result<Fit, String> {
+pub fn build_fit(stream: StreamConfig, lambdas: Option<&[f64]>) -> Result<Fit, FitError> {
     let solver = match lambdas {
-        None => Solver::Exact(
-            InterpolatingSpline::new(
-                stream.initial_position.len(),
-                InterpolatingSpline::capacity_for(stream.max_unsettled),
-                stream.cubic(),
-            )
-            .map_err(|e| e.to_string())?,
-        ),
-        Some(lambdas) => Solver::Smoothed(
-            SmoothedStream::new(lambdas, stream.settle_tolerance, stream.max_unsettled)
-                .map_err(|e| e.to_string())?,
-        ),
+        None => Solver::Exact(InterpolatingSpline::new(
+            stream.initial_position.len(),
+            InterpolatingSpline::capacity_for(stream.max_unsettled),
+            stream.cubic(),
+        )?),
+        Some(lambdas) => Solver::Smoothed(SmoothedStream::new(
+            lambdas,
+            stream.settle_tolerance,
+            stream.max_unsettled,
+        )?),
     };
-    QuinticStream::with_solver(solver, stream).map_err(|e| e.to_string())
+    Ok(QuinticStream::with_solver(solver, stream)?)
+}
+
+/// [`build_fit`] with the error as text, for callers that keep errors as text; new code
+/// calls [`build_fit`].
+pub fn new_fit(stream: StreamConfig, lambdas: Option<&[f64]>) -> Result<Fit, String> {
+    build_fit(stream, lambdas).map_err(|e| e.to_string())
 }

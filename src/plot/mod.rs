@@ -49,7 +49,7 @@ pub enum PlotError {
     Draw {
         path: PathBuf,
         group: &'static str,
-        cause: String,
+        cause: render::RenderError,
     },
     #[error("{path}: {cause}")]
     Urdf { path: PathBuf, cause: String },

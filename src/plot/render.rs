@@ -16,15 +16,21 @@ use super::figures::{CurveStyle, Figure, HEADER_HEIGHT_PX, Panel};
 static FONT_TTF: &[u8] = include_bytes!("../../assets/fonts/DejaVuSans.ttf");
 const FONT: &str = "sans-serif";
 
+/// Why a figure could not be drawn.
+#[derive(Debug, thiserror::Error)]
+pub enum RenderError {
+    #[error("the embedded font assets/fonts/DejaVuSans.ttf could not be parsed")]
+    Font,
+    /// plotters' error, whose type depends on the backend: kept as its text.
+    #[error("{0}")]
+    Backend(String),
+}
+
 /// Registers the embedded font once; an error means the embedded file is not a font.
-fn ensure_font() -> Result<(), String> {
+fn ensure_font() -> Result<(), RenderError> {
     static REGISTERED: OnceLock<bool> = OnceLock::new();
     let ok = *REGISTERED.get_or_init(|| register_font(FONT, FontStyle::Normal, FONT_TTF).is_ok());
-    if ok {
-        Ok(())
-    } else {
-        Err("the embedded font assets/fonts/DejaVuSans.ttf could not be parsed".to_owned())
-    }
+    if ok { Ok(()) } else { Err(RenderError::Font) }
 }
 
 const SETTLED_COLOUR: RGBColor = RGBColor(31, 119, 180);
@@ -47,23 +53,28 @@ const LINK_PALETTE: [RGBColor; 8] = [
 const MAX_MARKERS: usize = 400;
 
 /// Writes `figure` as a PNG file.
-pub fn write_png(figure: &Figure, path: &Path) -> Result<(), String> {
+pub fn write_png(figure: &Figure, path: &Path) -> Result<(), RenderError> {
     ensure_font()?;
     let root = BitMapBackend::new(path, figure.size_px()).into_drawing_area();
     draw(figure, &root)?;
-    root.present().map_err(|e| e.to_string())
+    root.present()
+        .map_err(|e| RenderError::Backend(e.to_string()))
 }
 
 /// Writes `figure` as an SVG file.
-pub fn write_svg(figure: &Figure, path: &Path) -> Result<(), String> {
+pub fn write_svg(figure: &Figure, path: &Path) -> Result<(), RenderError> {
     ensure_font()?;
     let root = SVGBackend::new(path, figure.size_px()).into_drawing_area();
     draw(figure, &root)?;
-    root.present().map_err(|e| e.to_string())
+    root.present()
+        .map_err(|e| RenderError::Backend(e.to_string()))
 }
 
-fn draw<DB: DrawingBackend>(figure: &Figure, root: &DrawingArea<DB, Shift>) -> Result<(), String> {
-    let err = |e: DrawingAreaErrorKind<DB::ErrorType>| e.to_string();
+fn draw<DB: DrawingBackend>(
+    figure: &Figure,
+    root: &DrawingArea<DB, Shift>,
+) -> Result<(), RenderError> {
+    let err = |e: DrawingAreaErrorKind<DB::ErrorType>| RenderError::Backend(e.to_string());
     root.fill(&WHITE).map_err(err)?;
     let (header, body) = root.split_vertically(HEADER_HEIGHT_PX);
     draw_header(figure, &header).map_err(err)?;

@@ -5,7 +5,7 @@
 //!
 //! Why: with the node on one CPU, RustDDS's event loop wakes the input thread (and the input
 //! thread the event loop) on the CPU that is already awake instead of an idle one; on the
-//! development VM that took ~10 % off the median latency (README "Live node → Benchmarks").
+//! development VM that took ~10 % off the median latency (docs/benchmarks.md).
 
 /// The affinity could not be applied; names the CPUs asked for and the ones available.
 #[derive(Debug, thiserror::Error)]

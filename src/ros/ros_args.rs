@@ -6,8 +6,10 @@
 
 use std::path::PathBuf;
 
+use yaml_rust2::YamlLoader;
+
 use crate::config::ParameterValue;
-use crate::config::params_file;
+use crate::config::params_file::{self, ValueProblem};
 
 /// What `--ros-args` sections said.
 #[derive(Clone, Debug, Default, PartialEq)]
@@ -33,8 +35,11 @@ pub enum RosArgsError {
     MissingValue { flag: String },
     #[error("`{flag} {value}`: expected the form from:=to")]
     NotAssignment { flag: String, value: String },
-    #[error("`-p {text}`: {message}")]
-    BadParameter { text: String, message: String },
+    #[error("`-p {text}`: {problem}")]
+    BadParameter {
+        text: String,
+        problem: ParameterTextError,
+    },
     #[error(
         "`{arg}` is not a ROS argument (use -r, -p, --params-file, --log-level, or end the section with --)"
     )]
@@ -72,9 +77,9 @@ impl RosArgs {
                         let text = value_of(arg)?;
                         let (name, value) = split_assignment(arg, &text)?;
                         let value =
-                            parse_value(value).map_err(|message| RosArgsError::BadParameter {
+                            parse_value(value).map_err(|problem| RosArgsError::BadParameter {
                                 text: text.clone(),
-                                message,
+                                problem,
                             })?;
                         out.parameters.push((name.to_owned(), value));
                     }
@@ -125,13 +130,29 @@ fn split_assignment<'a>(flag: &str, text: &'a str) -> Result<(&'a str, &'a str),
 
 /// Reads a `-p` value the way rcl does: as YAML (`2` integer, `2.0` double, `true` bool,
 /// `[a, b]` array, anything else a string).
-pub fn parse_value(text: &str) -> Result<ParameterValue, String> {
-    let wrapped = format!("hodyn:\n  ros__parameters:\n    v: {text}\n");
-    match params_file::parse(&wrapped, "-p", "/hodyn") {
-        Ok(mut map) => map.remove("v").ok_or_else(|| "has no value".to_owned()),
-        // Not YAML (e.g. an unbalanced bracket): rcl would refuse too.
-        Err(err) => Err(err.to_string()),
+pub fn parse_value(text: &str) -> Result<ParameterValue, ParameterTextError> {
+    // One YAML document holding just the value: not YAML (e.g. an unbalanced bracket) is
+    // refused, as rcl refuses it.
+    let docs = YamlLoader::load_from_str(text).map_err(|e| ParameterTextError::Yaml {
+        column: e.marker().col() + 1,
+        message: e.info().to_owned(),
+    })?;
+    match docs.as_slice() {
+        [] => Err(ValueProblem::NoValue.into()),
+        [value] => Ok(params_file::leaf_value(value)?),
+        [..] => Err(ParameterTextError::SeveralDocuments),
     }
+}
+
+/// Why the value of a `-p name:=value` is not a parameter value.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum ParameterTextError {
+    #[error("not valid YAML at column {column}: {message}")]
+    Yaml { column: usize, message: String },
+    #[error("more than one YAML document")]
+    SeveralDocuments,
+    #[error(transparent)]
+    Value(#[from] ValueProblem),
 }
 
 #[cfg(test)]

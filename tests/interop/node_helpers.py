@@ -159,8 +159,8 @@ def start_in_turn(nodes: dict, status_of, executors) -> float:
     description → match count, as for wait_discovered); returns the seconds from the first start
     to the last match. Why not all at once: two RustDDS participants that appear in the same
     instant before a Fast DDS 2.14 peer sometimes leave it with their SEDP data acknowledged but
-    their endpoints never reported (README "Live node", known limitation), which would fail the
-    test for a reason not its own."""
+    their endpoints never reported (a known limitation, README "Known limitations"), which would
+    fail the test for a reason not its own."""
     started = time.monotonic()
     for name, proc in nodes.items():
         proc.start()

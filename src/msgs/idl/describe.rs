@@ -11,6 +11,7 @@ use std::fmt::Write as _;
 
 use sha2::{Digest, Sha256};
 
+use super::IdlError;
 use super::parse::{Arity, BaseType, Field, MessageDef, TypeName};
 
 /// Every known message definition by full type name.
@@ -21,9 +22,10 @@ fn lookup<'r>(
     registry: &'r Registry,
     name: &TypeName,
     referrer: &str,
-) -> Result<&'r MessageDef, String> {
-    registry.get(name).ok_or_else(|| {
-        format!("{referrer}: unknown message type {name} (not in msg/ nor vendored)")
+) -> Result<&'r MessageDef, IdlError> {
+    registry.get(name).ok_or_else(|| IdlError::UnknownType {
+        referrer: referrer.to_owned(),
+        name: name.to_string(),
     })
 }
 
@@ -50,16 +52,18 @@ fn written_dependencies(def: &MessageDef) -> BTreeSet<(String, TypeName)> {
 }
 
 /// The rosbag2 `ros2msg` schema text of `root`.
-pub fn schema_text(registry: &Registry, root: &TypeName) -> Result<String, String> {
+pub fn schema_text(registry: &Registry, root: &TypeName) -> Result<String, IdlError> {
     fn append(
         registry: &Registry,
         def: &MessageDef,
         seen: &mut BTreeSet<String>,
         out: &mut String,
         depth: usize,
-    ) -> Result<(), String> {
+    ) -> Result<(), IdlError> {
         if depth > 50 {
-            return Err(format!("{}: dependency recursion too deep", def.origin));
+            return Err(IdlError::TooDeep {
+                origin: def.origin.clone(),
+            });
         }
         out.push_str(&def.text);
         for (written, resolved) in written_dependencies(def) {
@@ -149,20 +153,19 @@ fn individual_json(def: &MessageDef) -> String {
 }
 
 /// The canonical JSON that RIHS01 hashes, for `root` and its transitive references.
-pub fn hashable_type_description(registry: &Registry, root: &TypeName) -> Result<String, String> {
+pub fn hashable_type_description(registry: &Registry, root: &TypeName) -> Result<String, IdlError> {
     let def = lookup(registry, root, "type description root")?;
     let mut referenced: BTreeMap<String, &MessageDef> = BTreeMap::new();
     let mut queue: Vec<&MessageDef> = vec![def];
     while let Some(current) = queue.pop() {
         for field in &current.fields {
-            if let BaseType::Nested { resolved, .. } = &field.base {
-                if let std::collections::btree_map::Entry::Vacant(slot) =
+            if let BaseType::Nested { resolved, .. } = &field.base
+                && let std::collections::btree_map::Entry::Vacant(slot) =
                     referenced.entry(resolved.to_string())
-                {
-                    let dep = lookup(registry, resolved, &current.origin)?;
-                    slot.insert(dep);
-                    queue.push(dep);
-                }
+            {
+                let dep = lookup(registry, resolved, &current.origin)?;
+                slot.insert(dep);
+                queue.push(dep);
             }
         }
     }
@@ -175,7 +178,7 @@ pub fn hashable_type_description(registry: &Registry, root: &TypeName) -> Result
 }
 
 /// `RIHS01_<sha256 hex>` of `root`.
-pub fn type_hash(registry: &Registry, root: &TypeName) -> Result<String, String> {
+pub fn type_hash(registry: &Registry, root: &TypeName) -> Result<String, IdlError> {
     let json = hashable_type_description(registry, root)?;
     let digest = Sha256::digest(json.as_bytes());
     let mut out = String::from("RIHS01_");

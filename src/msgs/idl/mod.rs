@@ -9,7 +9,26 @@ use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
 use describe::Registry;
-use parse::{Arity, BaseType, Field, MessageDef, ServiceDef, TypeName};
+use parse::{Arity, BaseType, Field, MessageDef, ParseError, ServiceDef, TypeName};
+
+/// Why the interface files could not be turned into Rust types.
+#[derive(Debug, thiserror::Error)]
+pub enum IdlError {
+    #[error("cannot read {}", path.display())]
+    Read {
+        path: PathBuf,
+        #[source]
+        source: std::io::Error,
+    },
+    #[error("{}: no file name", path.display())]
+    NoFileName { path: PathBuf },
+    #[error(transparent)]
+    Parse(#[from] ParseError),
+    #[error("{referrer}: unknown message type {name} (not in msg/ nor vendored)")]
+    UnknownType { referrer: String, name: String },
+    #[error("{origin}: dependency recursion too deep")]
+    TooDeep { origin: String },
+}
 
 /// One interface file on disk.
 pub struct Source {
@@ -23,19 +42,24 @@ pub struct Interfaces {
     pub services: Vec<ServiceDef>,
 }
 
-fn read(path: &Path) -> Result<String, String> {
-    std::fs::read_to_string(path).map_err(|e| format!("{}: {e}", path.display()))
+fn read(path: &Path) -> Result<String, IdlError> {
+    std::fs::read_to_string(path).map_err(|source| IdlError::Read {
+        path: path.to_owned(),
+        source,
+    })
 }
 
-fn stem(path: &Path) -> Result<String, String> {
+fn stem(path: &Path) -> Result<String, IdlError> {
     path.file_stem()
         .and_then(|s| s.to_str())
         .map(str::to_string)
-        .ok_or_else(|| format!("{}: no file name", path.display()))
+        .ok_or_else(|| IdlError::NoFileName {
+            path: path.to_owned(),
+        })
 }
 
 /// Parses every `.msg` and `.srv` source.
-pub fn load(messages: &[Source], services: &[Source]) -> Result<Interfaces, String> {
+pub fn load(messages: &[Source], services: &[Source]) -> Result<Interfaces, IdlError> {
     let mut out = Interfaces {
         messages: Vec::new(),
         services: Vec::new(),
@@ -49,15 +73,17 @@ pub fn load(messages: &[Source], services: &[Source]) -> Result<Interfaces, Stri
         };
         let origin = source.path.display().to_string();
         out.messages
-            .push(parse::parse_message(type_name, &text, &origin, 1).map_err(|e| e.to_string())?);
+            .push(parse::parse_message(type_name, &text, &origin, 1)?);
     }
     for source in services {
         let text = read(&source.path)?;
         let origin = source.path.display().to_string();
-        out.services.push(
-            parse::parse_service(&source.package, &stem(&source.path)?, &text, &origin)
-                .map_err(|e| e.to_string())?,
-        );
+        out.services.push(parse::parse_service(
+            &source.package,
+            &stem(&source.path)?,
+            &text,
+            &origin,
+        )?);
     }
     Ok(out)
 }
@@ -175,7 +201,7 @@ fn doc_comment(text: &str, indent: &str, out: &mut String) {
     let _ = writeln!(out, "{indent}/// ```");
 }
 
-fn emit_message(def: &MessageDef, registry: &Registry, out: &mut String) -> Result<(), String> {
+fn emit_message(def: &MessageDef, registry: &Registry, out: &mut String) -> Result<(), IdlError> {
     let ind = "        ";
     let schema = describe::schema_text(registry, &def.type_name)?;
     let hash = describe::type_hash(registry, &def.type_name)?;
@@ -249,7 +275,7 @@ fn emit_message(def: &MessageDef, registry: &Registry, out: &mut String) -> Resu
     Ok(())
 }
 
-fn emit_service(srv: &ServiceDef, registry: &Registry, out: &mut String) -> Result<(), String> {
+fn emit_service(srv: &ServiceDef, registry: &Registry, out: &mut String) -> Result<(), IdlError> {
     let ind = "        ";
     emit_message(&srv.request, registry, out)?;
     emit_message(&srv.response, registry, out)?;
@@ -290,7 +316,7 @@ fn emit_service(srv: &ServiceDef, registry: &Registry, out: &mut String) -> Resu
 }
 
 /// Generates the Rust source of every type: `pub mod <pkg> { pub mod msg {..} pub mod srv {..} }`.
-pub fn generate(interfaces: &Interfaces) -> Result<String, String> {
+pub fn generate(interfaces: &Interfaces) -> Result<String, IdlError> {
     let registry = registry(interfaces);
     let mut packages: std::collections::BTreeMap<&str, (String, String)> = Default::default();
     for def in &interfaces.messages {

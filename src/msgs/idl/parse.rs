@@ -155,18 +155,46 @@ pub struct ServiceDef {
     pub origin: String,
 }
 
+/// What is wrong with one line (or the separators) of an interface file.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+pub enum ParseProblem {
+    #[error("type `{0}` (bounded or wide string) is not supported")]
+    UnsupportedString(String),
+    #[error("type `{0}` is not `Type`, `pkg/Type` or `pkg/msg/Type`")]
+    TypePath(String),
+    #[error("type `{0}` is not a valid message type name")]
+    TypeName(String),
+    #[error("array type `{0}` lacks its closing `]`")]
+    UnclosedArray(String),
+    #[error("bounded sequence `{0}` is not supported")]
+    BoundedSequence(String),
+    #[error("array size in `{0}` is not a number")]
+    ArraySize(String),
+    #[error("fixed array size {size} in `{token}` is outside 1..=32")]
+    ArraySizeRange { size: usize, token: String },
+    #[error("`{0}` has a type but no name")]
+    NoName(String),
+    #[error("constant `{0}` must have a primitive type")]
+    ConstantType(String),
+    #[error("constant `{0}`: only numeric/bool scalar constants are supported")]
+    ConstantKind(String),
+    #[error("constant name `{0}` is not an identifier")]
+    ConstantName(String),
+    #[error("field `{0}`: default values are not supported")]
+    DefaultValue(String),
+    #[error("field name `{0}` is not a lower-case identifier")]
+    FieldName(String),
+    #[error("expected exactly one `---` line, found {0}")]
+    Separators(usize),
+}
+
 /// A parse error naming file and line.
-#[derive(Debug)]
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+#[error("{origin}:{line}: {problem}")]
 pub struct ParseError {
     pub origin: String,
     pub line: usize,
-    pub message: String,
-}
-
-impl fmt::Display for ParseError {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        write!(f, "{}:{}: {}", self.origin, self.line, self.message)
-    }
+    pub problem: ParseProblem,
 }
 
 fn is_identifier(s: &str) -> bool {
@@ -175,14 +203,12 @@ fn is_identifier(s: &str) -> bool {
         && chars.all(|c| c.is_ascii_alphanumeric() || c == '_')
 }
 
-fn parse_base(token: &str, package: &str) -> Result<BaseType, String> {
+fn parse_base(token: &str, package: &str) -> Result<BaseType, ParseProblem> {
     if let Some(p) = Primitive::from_msg_name(token) {
         return Ok(BaseType::Primitive(p));
     }
     if token.starts_with("string<=") || token.starts_with("wstring") {
-        return Err(format!(
-            "type `{token}` (bounded or wide string) is not supported"
-        ));
+        return Err(ParseProblem::UnsupportedString(token.to_owned()));
     }
     let parts: Vec<&str> = token.split('/').collect();
     let (pkg, name) = match parts.as_slice() {
@@ -190,13 +216,11 @@ fn parse_base(token: &str, package: &str) -> Result<BaseType, String> {
         [pkg, name] => (*pkg, *name),
         [pkg, "msg", name] => (*pkg, *name),
         _ => {
-            return Err(format!(
-                "type `{token}` is not `Type`, `pkg/Type` or `pkg/msg/Type`"
-            ));
+            return Err(ParseProblem::TypePath(token.to_owned()));
         }
     };
     if !is_identifier(pkg) || !is_identifier(name) {
-        return Err(format!("type `{token}` is not a valid message type name"));
+        return Err(ParseProblem::TypeName(token.to_owned()));
     }
     Ok(BaseType::Nested {
         as_written: token.to_string(),
@@ -208,27 +232,28 @@ fn parse_base(token: &str, package: &str) -> Result<BaseType, String> {
     })
 }
 
-fn parse_type(token: &str, package: &str) -> Result<(BaseType, Arity), String> {
+fn parse_type(token: &str, package: &str) -> Result<(BaseType, Arity), ParseProblem> {
     let Some(open) = token.find('[') else {
         return Ok((parse_base(token, package)?, Arity::Single));
     };
     let Some(inner) = token[open + 1..].strip_suffix(']') else {
-        return Err(format!("array type `{token}` lacks its closing `]`"));
+        return Err(ParseProblem::UnclosedArray(token.to_owned()));
     };
     let base = parse_base(&token[..open], package)?;
     let arity = if inner.is_empty() {
         Arity::Unbounded
     } else if inner.starts_with("<=") {
-        return Err(format!("bounded sequence `{token}` is not supported"));
+        return Err(ParseProblem::BoundedSequence(token.to_owned()));
     } else {
         let n: usize = inner
             .parse()
-            .map_err(|_| format!("array size in `{token}` is not a number"))?;
+            .map_err(|_| ParseProblem::ArraySize(token.to_owned()))?;
         // serde derives (De)Serialize and Default for arrays up to 32 elements only.
         if n == 0 || n > 32 {
-            return Err(format!(
-                "fixed array size {n} in `{token}` is outside 1..=32"
-            ));
+            return Err(ParseProblem::ArraySizeRange {
+                size: n,
+                token: token.to_owned(),
+            });
         }
         Arity::Fixed(n)
     };
@@ -246,10 +271,10 @@ pub fn parse_message(
     let mut constants = Vec::new();
     for (index, raw_line) in text.lines().enumerate() {
         let line_no = first_line + index;
-        let err = |message: String| ParseError {
+        let err = |problem: ParseProblem| ParseError {
             origin: origin.to_string(),
             line: line_no,
-            message,
+            problem,
         };
         let line = raw_line.split('#').next().unwrap_or("").trim();
         if line.is_empty() {
@@ -257,21 +282,19 @@ pub fn parse_message(
         }
         let (type_token, rest) = line
             .split_once(char::is_whitespace)
-            .ok_or_else(|| err(format!("`{line}` has a type but no name")))?;
+            .ok_or_else(|| err(ParseProblem::NoName(line.to_owned())))?;
         let rest = rest.trim();
         if let Some((name, value)) = rest.split_once('=') {
             let name = name.trim();
             let (base, arity) = parse_type(type_token, &type_name.package).map_err(err)?;
             let BaseType::Primitive(primitive) = base else {
-                return Err(err(format!("constant `{name}` must have a primitive type")));
+                return Err(err(ParseProblem::ConstantType(name.to_owned())));
             };
             if arity != Arity::Single || primitive == Primitive::String {
-                return Err(err(format!(
-                    "constant `{name}`: only numeric/bool scalar constants are supported"
-                )));
+                return Err(err(ParseProblem::ConstantKind(name.to_owned())));
             }
             if !is_identifier(name) {
-                return Err(err(format!("constant name `{name}` is not an identifier")));
+                return Err(err(ParseProblem::ConstantName(name.to_owned())));
             }
             constants.push(Constant {
                 name: name.to_string(),
@@ -283,14 +306,10 @@ pub fn parse_message(
         let mut words = rest.split_whitespace();
         let name = words.next().unwrap_or("");
         if words.next().is_some() {
-            return Err(err(format!(
-                "field `{name}`: default values are not supported"
-            )));
+            return Err(err(ParseProblem::DefaultValue(name.to_owned())));
         }
         if !is_identifier(name) || name.chars().any(|c| c.is_ascii_uppercase()) {
-            return Err(err(format!(
-                "field name `{name}` is not a lower-case identifier"
-            )));
+            return Err(err(ParseProblem::FieldName(name.to_owned())));
         }
         let (base, arity) = parse_type(type_token, &type_name.package).map_err(err)?;
         fields.push(Field {
@@ -324,10 +343,7 @@ pub fn parse_service(
         return Err(ParseError {
             origin: origin.to_string(),
             line: separators.get(1).map_or(lines.len(), |i| i + 1),
-            message: format!(
-                "expected exactly one `---` line, found {}",
-                separators.len()
-            ),
+            problem: ParseProblem::Separators(separators.len()),
         });
     };
     let join = |part: &[&str]| part.iter().map(|l| format!("{l}\n")).collect::<String>();
