@@ -7,7 +7,7 @@
 use super::error::DynamicsError;
 use super::jet::Scalar;
 use super::kinematics::joint_value;
-use super::model::{JointKind, Model};
+use super::model::{Body, JointKind, Model};
 use super::spatial::{Mat3, Vec3};
 
 /// A spatial motion vector (angular, linear-at-the-origin), body coordinates.
@@ -182,45 +182,10 @@ pub fn rnea_terms_in<'w, S: Scalar>(
             Some(p) => (ws.velocity[p], ws.acceleration[p]),
         };
         let e0 = &body.parent_from_joint.rotation;
-        let r0 = &body.parent_from_joint.translation;
-        let mut vel = joint_to_body(&parent_to_joint(&parent_v, e0, r0), body.kind, cs);
-        let mut acc = joint_to_body(&parent_to_joint(&parent_a, e0, r0), body.kind, cs);
-        // Joint rate along z, and the velocity-product term v × (S q̇).
-        match body.kind {
-            JointKind::Revolute => {
-                vel.angular.z += vi;
-                // [ω; v] ×m [q̇ z; 0] = [ω × q̇z; v × q̇z]
-                acc.angular.x += vel.angular.y * vi;
-                acc.angular.y -= vel.angular.x * vi;
-                acc.linear.x += vel.linear.y * vi;
-                acc.linear.y -= vel.linear.x * vi;
-                acc.angular.z += ai;
-            }
-            JointKind::Prismatic => {
-                vel.linear.z += vi;
-                // [ω; v] ×m [0; q̇ z] = [0; ω × q̇z]
-                acc.linear.x += vel.angular.y * vi;
-                acc.linear.y -= vel.angular.x * vi;
-                acc.linear.z += ai;
-            }
-        }
+        let (vel, acc) = body_motion(body, &parent_v, &parent_a, cs, vi, ai);
         ws.velocity[i] = vel;
         ws.acceleration[i] = acc;
-
-        // f = I a + v ×f (I v), spatial inertia at the body origin.
-        let inertia = &body.inertia_about_origin;
-        let m = body.mass;
-        let c = &body.com;
-        let momentum = |x: &Motion<S>| Force {
-            moment: inertia.apply(&x.angular) + Vec3::const_cross(c, &x.linear).scale_const(m),
-            force: (x.linear - Vec3::const_cross(c, &x.angular)).scale_const(m),
-        };
-        let h = momentum(&vel);
-        let ia = momentum(&acc);
-        let mut f = Force {
-            moment: ia.moment + vel.angular.cross(&h.moment) + vel.linear.cross(&h.force),
-            force: ia.force + vel.angular.cross(&h.force),
-        };
+        let mut f = body_force(body, &vel, &acc);
         if with_wrench {
             let world_rotation = {
                 let parent_rotation = match body.parent {
@@ -243,6 +208,69 @@ pub fn rnea_terms_in<'w, S: Scalar>(
         ws.force[i] = f;
     }
 
+    backward_pass(model, ws);
+    Ok(&ws.effort)
+}
+
+/// The body's spatial velocity and acceleration (body frame) from its parent's, the joint's
+/// (cos, sin) or (q, 0) and its rate and acceleration: the forward pass of one body.
+#[inline]
+fn body_motion<S: Scalar>(
+    body: &Body,
+    parent_v: &Motion<S>,
+    parent_a: &Motion<S>,
+    cs: (S, S),
+    vi: S,
+    ai: S,
+) -> (Motion<S>, Motion<S>) {
+    let e0 = &body.parent_from_joint.rotation;
+    let r0 = &body.parent_from_joint.translation;
+    let mut vel = joint_to_body(&parent_to_joint(parent_v, e0, r0), body.kind, cs);
+    let mut acc = joint_to_body(&parent_to_joint(parent_a, e0, r0), body.kind, cs);
+    // Joint rate along z, and the velocity-product term v × (S q̇).
+    match body.kind {
+        JointKind::Revolute => {
+            vel.angular.z += vi;
+            // [ω; v] ×m [q̇ z; 0] = [ω × q̇z; v × q̇z]
+            acc.angular.x += vel.angular.y * vi;
+            acc.angular.y -= vel.angular.x * vi;
+            acc.linear.x += vel.linear.y * vi;
+            acc.linear.y -= vel.linear.x * vi;
+            acc.angular.z += ai;
+        }
+        JointKind::Prismatic => {
+            vel.linear.z += vi;
+            // [ω; v] ×m [0; q̇ z] = [0; ω × q̇z]
+            acc.linear.x += vel.angular.y * vi;
+            acc.linear.y -= vel.angular.x * vi;
+            acc.linear.z += ai;
+        }
+    }
+    (vel, acc)
+}
+
+/// f = I a + v ×f (I v), the spatial inertia taken at the body origin.
+#[inline]
+fn body_force<S: Scalar>(body: &Body, vel: &Motion<S>, acc: &Motion<S>) -> Force<S> {
+    let inertia = &body.inertia_about_origin;
+    let m = body.mass;
+    let c = &body.com;
+    let momentum = |x: &Motion<S>| Force {
+        moment: inertia.apply(&x.angular) + Vec3::const_cross(c, &x.linear).scale_const(m),
+        force: (x.linear - Vec3::const_cross(c, &x.angular)).scale_const(m),
+    };
+    let h = momentum(vel);
+    let ia = momentum(acc);
+    Force {
+        moment: ia.moment + vel.angular.cross(&h.moment) + vel.linear.cross(&h.force),
+        force: ia.force + vel.angular.cross(&h.force),
+    }
+}
+
+/// The backward pass: each body's force projected on its joint (the effort), then carried to
+/// its parent, children before parents.
+#[inline]
+fn backward_pass<S: Scalar>(model: &Model, ws: &mut RneaWorkspace<S>) {
     for e in ws.effort.iter_mut() {
         *e = S::zero();
     }
@@ -282,5 +310,4 @@ pub fn rnea_terms_in<'w, S: Scalar>(
         pf.force += force_parent;
         pf.moment += moment_parent;
     }
-    Ok(&ws.effort)
 }
