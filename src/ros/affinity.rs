@@ -20,6 +20,8 @@ pub enum AffinityError {
     },
     #[error("cpu_affinity {asked:?}: {message}")]
     System { asked: Vec<usize>, message: String },
+    #[error("cannot read this process's CPU affinity: {0}")]
+    Query(String),
 }
 
 /// Restricts every thread of this process to `cpus`; empty: leaves the affinity as it is.
@@ -31,7 +33,7 @@ pub fn pin_process_threads(cpus: &[usize]) -> Result<(), AffinityError> {
 }
 
 /// The CPUs this thread may run on (for checks and the start-up log line).
-pub fn allowed_cpus() -> Result<Vec<usize>, String> {
+pub fn allowed_cpus() -> Result<Vec<usize>, AffinityError> {
     imp::allowed_cpus()
 }
 
@@ -41,8 +43,9 @@ mod imp {
     use nix::sched::{CpuSet, sched_getaffinity, sched_setaffinity};
     use nix::unistd::Pid;
 
-    pub fn allowed_cpus() -> Result<Vec<usize>, String> {
-        let set = sched_getaffinity(Pid::from_raw(0)).map_err(|e| e.to_string())?;
+    pub fn allowed_cpus() -> Result<Vec<usize>, AffinityError> {
+        let set =
+            sched_getaffinity(Pid::from_raw(0)).map_err(|e| AffinityError::Query(e.to_string()))?;
         Ok((0..CpuSet::count())
             .filter(|&c| set.is_set(c).unwrap_or(false))
             .collect())
@@ -53,7 +56,7 @@ mod imp {
             asked: cpus.to_vec(),
             message,
         };
-        let allowed = allowed_cpus().map_err(system)?;
+        let allowed = allowed_cpus()?;
         let mut set = CpuSet::new();
         for &cpu in cpus {
             // A CPU outside the process's allowed set (offline, or excluded by a cgroup or a
@@ -94,8 +97,10 @@ mod imp {
 mod imp {
     use super::AffinityError;
 
-    pub fn allowed_cpus() -> Result<Vec<usize>, String> {
-        Err("CPU affinity is only supported on Linux".into())
+    pub fn allowed_cpus() -> Result<Vec<usize>, AffinityError> {
+        Err(AffinityError::Query(
+            "CPU affinity is only supported on Linux".into(),
+        ))
     }
 
     pub fn pin_process_threads(cpus: &[usize]) -> Result<(), AffinityError> {
