@@ -176,7 +176,7 @@ fn power_identity_without_gravity() {
 /// polynomial path q(t) through the state. After extrapolation the truncation error is O(h⁴)
 /// (measured on these states: worst 4.5e-6 relative at h = 1e-2, 2.8e-7 at 5e-3 — the factor 16
 /// per halving — so ≈ 7e-9 at h = 2e-3); rounding ≈ ε·|Q|/h ≈ 1e-11. Tolerance 1e-7 relative,
-/// the bound for Richardson-extrapolated Q''.
+/// the bound for Richardson-extrapolated Q'' (docs/validation.md).
 #[test]
 fn effort_derivatives_match_finite_differences_along_the_path() {
     let model = load(ARM, &ModelConfig::default());

@@ -7,12 +7,12 @@ Per robot, 20 random states (fixed seed) of (q, q', q'', q''', q''''):
   Q'           vs computeRNEADerivatives and the chain rule       ≤ 1e-9 relative
   Q''          vs Richardson extrapolation of the exact Q'(t)     ≤ 1e-7 relative
   E^(0)        vs computeKineticEnergy (and per body)             ≤ 1e-10 relative
-and beyond the issue, the acceleration energies from Pinocchio's body kinematics:
+and beyond those, the acceleration energies from Pinocchio's body kinematics:
   E^(1)        exact, from c̈ and R̈ of every body (and per body)  ≤ 1e-10 relative
   E^(2), E^(3) Richardson derivatives of the exact c̈(t), R̈(t)     ≤ 1e-7 relative
-Tolerances of Q, Q', Q'', E^(0) are the issue's; E^(1) takes E^(0)'s (both are exact sums of
-squares of exact kinematics), E^(2) and E^(3) take the one of Q'' (all three are Richardson
-references). "Relative" is against the largest magnitude of the reference vector
+Tolerances of Q, Q', Q'', E^(0) are the agreement bounds of docs/validation.md; E^(1) takes
+E^(0)'s (both are exact sums of squares of exact kinematics), E^(2) and E^(3) take the one of Q''
+(all three are Richardson references). "Relative" is against the largest magnitude of the reference vector
 (see assert_close) with a floor of 1 unit.
 """
 
