@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# Regenerates the README figures (docs/figures/*.png) and the Table 1 printout
+# Regenerates the figures of docs/validation.md and the README (docs/figures/*.png) and the Table 1 printout
 # (docs/figures/table1.txt) from the committed sample inputs under bags/: each input-only bag is
 # replayed by `hodyn plot` with its params file (bags/manifest.txt) and drawn. Deterministic
 # inputs, so only a change in the pipeline or the plot code changes the figures.
@@ -12,7 +12,7 @@ bin="${CARGO_TARGET_DIR:-$repo/target}/release/hodyn"
 work="$(mktemp -d)"
 trap 'rm -rf "$work"' EXIT
 
-# scenario -> the figure groups the README shows
+# scenario -> the figure groups docs/validation.md shows
 declare -A groups=(
     [fanuc-rotation]="kinematics higher_derivatives energies"
     [fanuc-sudden-stop]="kinematics higher_derivatives energies"
