@@ -1,8 +1,9 @@
 #!/usr/bin/env bash
-# Regenerates the figures of docs/validation.md and the README (docs/figures/*.png) and the Table 1 printout
-# (docs/figures/table1.txt) from the committed sample inputs under bags/: each input-only bag is
-# replayed by `hodyn plot` with its params file (bags/manifest.txt) and drawn. Deterministic
-# inputs, so only a change in the pipeline or the plot code changes the figures.
+# Regenerates the figures of docs/validation.md and the README (docs/figures/*.png) and the
+# Table 1 printout (docs/figures/table1.txt) from the committed sample inputs under bags/: each
+# input-only bag is replayed by `hodyn plot` with its params file (bags/manifest.txt) and
+# drawn. Deterministic inputs, so only a change in the pipeline or the plot code changes the
+# figures.
 # Run from anywhere; commit the changed files.
 set -euo pipefail
 repo="$(cd "$(dirname "${BASH_SOURCE[0]}")/../.." && pwd)"
