@@ -1,6 +1,7 @@
-//! README's parameter table and message reference are generated from their sources of truth —
-//! `hodyn::config::PARAMETERS` with the node's adapter parameters, and `msg/**/*.msg|srv` — and
-//! this test fails when README differs. To rewrite them after a change:
+//! The parameter table in README.md and the message reference in docs/interfaces.md are generated
+//! from their sources of truth — `hodyn::config::PARAMETERS` with the node's adapter parameters,
+//! and `msg/**/*.msg|srv` — and this test fails when either file differs. To rewrite them after a
+//! change:
 //!
 //! ```sh
 //! HODYN_README_REGENERATE=1 cargo test --release --test readme_tables
@@ -65,7 +66,8 @@ fn interface_files(dir: &Path, extension: &str) -> Vec<std::path::PathBuf> {
     files
 }
 
-/// One interface: its leading comment as prose, its definition as a code block.
+/// One interface: its leading comment as prose, its definition as a code block. The link is
+/// relative to docs/, where the reference lives.
 fn interface_markdown(kind: &str, path: &Path) -> String {
     let name = path
         .file_stem()
@@ -89,7 +91,7 @@ fn interface_markdown(kind: &str, path: &Path) -> String {
         .to_string_lossy()
         .into_owned();
     format!(
-        "#### `hodyn_msgs/{kind}/{name}` ([`{relative}`]({relative}))\n\n{}\n\n```text\n{}\n```\n",
+        "#### `hodyn_msgs/{kind}/{name}` ([`{relative}`](../{relative}))\n\n{}\n\n```text\n{}\n```\n",
         prose.join(" "),
         definition.join("\n")
     )
@@ -106,62 +108,71 @@ fn messages_markdown() -> String {
     parts.join("\n")
 }
 
-/// The text between the markers of `name` (exclusive), as byte offsets into `readme`.
-fn generated_span(readme: &str, name: &str) -> (usize, usize) {
+/// The text between the markers of `name` (exclusive), as byte offsets into `text` (the contents
+/// of `file`, named in the messages).
+fn generated_span(file: &str, text: &str, name: &str) -> (usize, usize) {
     let begin_marker = format!("<!-- generated:{name} ");
     let end_marker = format!("<!-- end generated:{name} -->");
-    let begin = readme
+    let begin = text
         .find(&begin_marker)
-        .unwrap_or_else(|| panic!("README.md: no `{begin_marker}…-->` marker"));
+        .unwrap_or_else(|| panic!("{file}: no `{begin_marker}…-->` marker"));
     let begin = begin
-        + readme[begin..]
+        + text[begin..]
             .find("-->\n")
-            .unwrap_or_else(|| panic!("README.md: marker `{begin_marker}` not closed"))
+            .unwrap_or_else(|| panic!("{file}: marker `{begin_marker}` not closed"))
         + "-->\n".len();
-    let end = readme[begin..]
+    let end = text[begin..]
         .find(&end_marker)
-        .unwrap_or_else(|| panic!("README.md: no `{end_marker}` after `{begin_marker}`"))
+        .unwrap_or_else(|| panic!("{file}: no `{end_marker}` after `{begin_marker}`"))
         + begin;
     (begin, end)
 }
 
-#[test]
-fn readme_parameter_table_and_message_reference_match_their_sources() {
-    let path = repo().join("README.md");
-    let mut readme = std::fs::read_to_string(&path).expect("read README.md");
+/// Compares (or, with `HODYN_README_REGENERATE=1`, rewrites) the generated parts of one file;
+/// returns what is stale.
+fn check_generated(file: &str, parts: &[(&str, String)]) -> Vec<String> {
+    let path = repo().join(file);
+    let mut text = std::fs::read_to_string(&path).unwrap_or_else(|e| panic!("reading {file}: {e}"));
     let regenerate = std::env::var_os("HODYN_README_REGENERATE").is_some_and(|v| v == "1");
     let mut stale = Vec::new();
-    for (name, want) in [
-        ("parameters", parameters_markdown()),
-        ("messages", messages_markdown()),
-    ] {
-        let (begin, end) = generated_span(&readme, name);
-        if readme[begin..end] != want {
-            if regenerate {
-                readme.replace_range(begin..end, &want);
-            } else {
-                let have = &readme[begin..end];
-                let first_difference = have
-                    .lines()
-                    .zip(want.lines())
-                    .position(|(a, b)| a != b)
-                    .unwrap_or(have.lines().count().min(want.lines().count()));
-                stale.push(format!(
-                    "{name}: README line {} of the block is {:?}, the source gives {:?}",
-                    first_difference + 1,
-                    have.lines().nth(first_difference).unwrap_or("<end>"),
-                    want.lines().nth(first_difference).unwrap_or("<end>")
-                ));
-            }
+    for (name, want) in parts {
+        let (begin, end) = generated_span(file, &text, name);
+        if text[begin..end] == **want {
+            continue;
+        }
+        if regenerate {
+            text.replace_range(begin..end, want);
+        } else {
+            let have = &text[begin..end];
+            let first_difference = have
+                .lines()
+                .zip(want.lines())
+                .position(|(a, b)| a != b)
+                .unwrap_or(have.lines().count().min(want.lines().count()));
+            stale.push(format!(
+                "{file}, {name}: line {} of the block is {:?}, the source gives {:?}",
+                first_difference + 1,
+                have.lines().nth(first_difference).unwrap_or("<end>"),
+                want.lines().nth(first_difference).unwrap_or("<end>")
+            ));
         }
     }
     if regenerate {
-        std::fs::write(&path, readme).expect("write README.md");
-        return;
+        std::fs::write(&path, text).unwrap_or_else(|e| panic!("writing {file}: {e}"));
     }
+    stale
+}
+
+#[test]
+fn parameter_table_and_message_reference_match_their_sources() {
+    let mut stale = check_generated("README.md", &[("parameters", parameters_markdown())]);
+    stale.extend(check_generated(
+        "docs/interfaces.md",
+        &[("messages", messages_markdown())],
+    ));
     assert!(
         stale.is_empty(),
-        "README.md is out of date ({}); regenerate with \
+        "generated text is out of date ({}); regenerate with \
          `HODYN_README_REGENERATE=1 cargo test --release --test readme_tables`",
         stale.join("; ")
     );
