@@ -1,8 +1,9 @@
 #!/usr/bin/env bash
-# Regenerates the README figures (docs/figures/*.png) and the Table 1 printout
-# (docs/figures/table1.txt) from the committed sample inputs under bags/: each input-only bag is
-# replayed by `hodyn plot` with its params file (bags/manifest.txt) and drawn. Deterministic
-# inputs, so only a change in the pipeline or the plot code changes the figures.
+# Regenerates the figures of docs/validation.md and the README (docs/figures/*.png) and the
+# Table 1 printout (docs/figures/table1.txt) from the committed sample inputs under bags/: each
+# input-only bag is replayed by `hodyn plot` with its params file (bags/manifest.txt) and
+# drawn. Deterministic inputs, so only a change in the pipeline or the plot code changes the
+# figures.
 # Run from anywhere; commit the changed files.
 set -euo pipefail
 repo="$(cd "$(dirname "${BASH_SOURCE[0]}")/../.." && pwd)"
@@ -12,7 +13,7 @@ bin="${CARGO_TARGET_DIR:-$repo/target}/release/hodyn"
 work="$(mktemp -d)"
 trap 'rm -rf "$work"' EXIT
 
-# scenario -> the figure groups the README shows
+# scenario -> the figure groups docs/validation.md shows
 declare -A groups=(
     [fanuc-rotation]="kinematics higher_derivatives energies"
     [fanuc-sudden-stop]="kinematics higher_derivatives energies"
