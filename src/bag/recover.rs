@@ -45,20 +45,20 @@ pub fn recover(input: &Path, output: &Path) -> Result<RecoverReport, BagError> {
     {
         return Err(BagError::OutputIsInput(PathBuf::from(output)));
     }
-    let bytes = std::fs::read(input).map_err(|source| BagError::Io {
+    let bytes = std::fs::read(input).map_err(|cause| BagError::Io {
         path: PathBuf::from(input),
-        source,
+        cause,
     })?;
     let reader = BagReader::from_bytes(bytes, &input.display().to_string())?;
-    let file = File::create(output).map_err(|source| BagError::Io {
+    let file = File::create(output).map_err(|cause| BagError::Io {
         path: PathBuf::from(output),
-        source,
+        cause,
     })?;
     let mut out = BufWriter::new(file);
     let report = rewrite(&reader, &mut out, &output.display().to_string())?;
-    out.flush().map_err(|source| BagError::Io {
+    out.flush().map_err(|cause| BagError::Io {
         path: PathBuf::from(output),
-        source,
+        cause,
     })?;
     Ok(report)
 }

@@ -1,35 +1,49 @@
-//! [`ThreadedBagWriter`]: a [`BagWriter`] on its own thread, for replay. The caller encodes
-//! messages (CDR) into batches; a thread owns the MCAP writer (records, zstd chunks,
-//! single-threaded zstd as in [`BagWriter`]) and makes exactly the calls the caller would have
-//! made on a [`BagWriter`], in the same order: the file is byte-identical to the synchronous
-//! path's. Batches (one byte buffer + a list of records) come back on a return channel, so
-//! once they have grown the hot path allocates nothing; at most [`BATCHES`] exist, which
-//! bounds memory and makes the caller wait when the writer falls behind (nothing is dropped).
+//! [`ThreadedBagWriter`]: a [`BagWriter`] on a thread of its own. The caller encodes messages
+//! (CDR) into batches; the thread ([`super::writer_thread`]) owns the MCAP writer and makes
+//! exactly the calls the caller would have made on a [`BagWriter`], in the same order: the
+//! file is byte-identical to the synchronous path's. Batches (one byte buffer + a list of
+//! records) are recycled, so once they have grown the caller allocates nothing.
 //!
-//! The live recorder (`ros::recorder`) keeps its own thread: it must never block (it drops
-//! and counts when full), flushes on a wall-clock timer and stops at the first error while
-//! the node goes on, none of which a replay wants.
+//! A [`Policy`] says what happens when the thread falls behind:
+//! - [`Policy::Block`] (replay): at most [`BATCHES`] batches exist; the caller waits for a
+//!   free one (back pressure, nothing lost). An error on the thread (I/O, mcap) stops it; the
+//!   next call that hands it work, or [`finish`](ThreadedBagWriter::finish), returns that same
+//!   [`BagError`] (it names the file), once; calls after that return
+//!   [`BagError::WriterStopped`].
+//! - [`Policy::DropAndCount`] (live recording): the caller appends to one shared batch that
+//!   the thread swaps out when it fills or a flush is due; the caller never waits for the
+//!   disk. Beyond [`QUEUE_RECORDS`] queued messages (or [`QUEUE_BYTES`]) a message is dropped
+//!   and counted. The first write error stops the writer: it is kept in [`WriterStats`]
+//!   (logged once), later messages are ignored, the caller goes on, and `finish` returns it.
 //!
-//! Errors: conflicts and unknown topics are found on the caller's side, as [`BagWriter`]
-//! finds them. An error on the writer thread (I/O, mcap) stops it; the next call that hands
-//! it work, or [`finish`](ThreadedBagWriter::finish), returns that same [`BagError`] (it names
-//! the file), once; calls after that return [`BagError::WriterStopped`].
+//! With a flush interval the thread closes the chunk and flushes the stream at least that
+//! often while messages come (live: [`LIVE_FLUSH_INTERVAL`], so a kill loses at most about
+//! that much); without one (replay) it never flushes early, which keeps files reproducible.
+//!
+//! Caller-side errors (topic conflicts, unknown topics, messages that cannot be encoded) are
+//! found here, as [`BagWriter`] finds them, and returned at once under either policy.
 
 use std::collections::BTreeMap;
 use std::fs::File;
 use std::io::{BufWriter, Seek, Write};
 use std::path::{Path, PathBuf};
+use std::sync::atomic::Ordering;
 use std::sync::mpsc::{self, Receiver, SyncSender};
+use std::sync::{Arc, Mutex, PoisonError};
 use std::thread::JoinHandle;
+use std::time::Duration;
 
 use super::BagError;
 use super::reader::ChannelInfo;
 use super::schema::QosProfile;
-use super::writer::{BagWriter, TopicSpec};
+use super::writer::{BagWriter, TopicSpec, WriteOptions};
+pub use super::writer_thread::WriterStats;
+use super::writer_thread::{Batch, Record, Thread};
 use crate::msgs::{self, RosMessage};
 
-/// Batches in existence (being filled, queued, being written). Four keep both threads busy
-/// while one is written and one is filled, with slack for uneven message sizes.
+/// Batches in existence under [`Policy::Block`] (being filled, queued, being written). Four
+/// keep both threads busy while one is written and one is filled, with slack for uneven
+/// message sizes.
 pub const BATCHES: usize = 4;
 
 /// A batch is handed over once its payload bytes reach this size (or it holds
@@ -40,32 +54,74 @@ pub const BATCH_BYTES: usize = 128 * 1024;
 /// See [`BATCH_BYTES`].
 pub const BATCH_RECORDS: usize = 1024;
 
-enum Record {
-    Topic(Box<TopicSpec>),
-    /// A message on topic number `topic` (order of registration) whose payload is
-    /// `bytes[previous message's end..end]`.
-    Message {
-        topic: u32,
-        stamp_ns: u64,
-        end: usize,
+/// Messages that may wait for the thread under [`Policy::DropAndCount`]; beyond this (or
+/// [`QUEUE_BYTES`]), messages are dropped and counted.
+pub const QUEUE_RECORDS: usize = 65_536;
+
+/// Payload bytes that may wait under [`Policy::DropAndCount`] (see [`QUEUE_RECORDS`]).
+pub const QUEUE_BYTES: usize = 64 << 20;
+
+/// The live recorder's flush interval: a kill loses at most about this much of the recording.
+pub const LIVE_FLUSH_INTERVAL: Duration = Duration::from_millis(100);
+
+/// What the caller does when the writer thread falls behind.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Policy {
+    /// Wait for it (back pressure): nothing is lost.
+    Block,
+    /// Never wait: a message that finds the queue full is dropped and counted.
+    DropAndCount,
+}
+
+/// How a [`ThreadedBagWriter`] writes.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct ThreadedOptions {
+    pub policy: Policy,
+    /// Longest time between flushes while messages come (`None`: only at the end).
+    pub flush_interval: Option<Duration>,
+    /// Chunk compression and size.
+    pub write: WriteOptions,
+}
+
+impl ThreadedOptions {
+    /// Replay: block, never flush early, default chunks (byte-reproducible files).
+    pub fn replay() -> Self {
+        Self {
+            policy: Policy::Block,
+            flush_interval: None,
+            write: WriteOptions::default(),
+        }
+    }
+
+    /// Live recording: drop and count, flush every [`LIVE_FLUSH_INTERVAL`], default chunks.
+    pub fn live() -> Self {
+        Self {
+            policy: Policy::DropAndCount,
+            flush_interval: Some(LIVE_FLUSH_INTERVAL),
+            write: WriteOptions::default(),
+        }
+    }
+}
+
+impl Default for ThreadedOptions {
+    fn default() -> Self {
+        Self::replay()
+    }
+}
+
+/// Where the caller's messages go before the thread takes them.
+enum Feed {
+    /// [`Policy::Block`]: the caller's own batch, handed over full for a spare one.
+    Owned {
+        batch: Batch,
+        to_writer: Option<SyncSender<Batch>>,
+        spare: Receiver<Batch>,
     },
-}
-
-#[derive(Default)]
-struct Batch {
-    bytes: Vec<u8>,
-    records: Vec<Record>,
-}
-
-impl Batch {
-    fn is_full(&self) -> bool {
-        self.bytes.len() >= BATCH_BYTES || self.records.len() >= BATCH_RECORDS
-    }
-
-    fn clear(&mut self) {
-        self.bytes.clear();
-        self.records.clear();
-    }
+    /// [`Policy::DropAndCount`]: one batch shared with the thread, which swaps it out.
+    Shared {
+        slot: Arc<Mutex<Batch>>,
+        wake: Option<SyncSender<()>>,
+    },
 }
 
 /// The caller's view of a registered topic.
@@ -77,11 +133,10 @@ struct KnownTopic {
 /// A [`BagWriter`] run on a thread of its own; the same methods, the same file.
 pub struct ThreadedBagWriter<W: Write + Seek + Send + 'static> {
     topics: Vec<KnownTopic>,
-    batch: Batch,
-    to_writer: Option<SyncSender<Batch>>,
-    spare: Receiver<Batch>,
+    feed: Feed,
     thread: Option<JoinHandle<Result<W, BagError>>>,
-    /// Set once the writer thread's error has been returned.
+    stats: Arc<WriterStats>,
+    /// Set once the thread's error has been returned ([`Policy::Block`]).
     stopped: bool,
     messages_queued: u64,
     /// For error messages (the path).
@@ -89,43 +144,88 @@ pub struct ThreadedBagWriter<W: Write + Seek + Send + 'static> {
 }
 
 impl ThreadedBagWriter<BufWriter<File>> {
-    /// Creates (truncates) `path` and starts the writer thread.
+    /// Creates (truncates) `path` and starts the writer thread ([`ThreadedOptions::replay`]).
     pub fn create(path: &Path) -> Result<Self, BagError> {
+        Self::create_with(path, &ThreadedOptions::replay())
+    }
+
+    /// Creates (truncates) `path` and starts the writer thread with `options`.
+    pub fn create_with(path: &Path, options: &ThreadedOptions) -> Result<Self, BagError> {
         let name = path.display().to_string();
-        Self::start(BagWriter::create(path)?, name)
+        Self::start(BagWriter::create_with(path, &options.write)?, name, options)
     }
 }
 
 impl<W: Write + Seek + Send + 'static> ThreadedBagWriter<W> {
-    /// A threaded writer onto any seekable stream (e.g. `Cursor<Vec<u8>>`).
+    /// A threaded writer onto any seekable stream (e.g. `Cursor<Vec<u8>>`), for replay.
     pub fn new(out: W) -> Result<Self, BagError> {
-        Self::start(BagWriter::new(out)?, "MCAP output".to_string())
+        Self::with_options(out, &ThreadedOptions::replay())
     }
 
-    fn start(writer: BagWriter<W>, name: String) -> Result<Self, BagError> {
-        let (to_writer, from_caller) = mpsc::sync_channel::<Batch>(BATCHES);
-        let (to_caller, spare) = mpsc::sync_channel::<Batch>(BATCHES);
-        for _ in 1..BATCHES {
-            // (Cannot fail: the receiver is alive and the channel has room for all.)
-            let _ = to_caller.send(Batch::default());
-        }
-        let thread = std::thread::Builder::new()
-            .name("hodyn-bag-writer".into())
-            .spawn(move || write_loop(writer, &from_caller, &to_caller))
-            .map_err(|source| BagError::Io {
-                path: PathBuf::from(&name),
-                source,
-            })?;
+    /// A threaded writer onto any seekable stream with `options`.
+    pub fn with_options(out: W, options: &ThreadedOptions) -> Result<Self, BagError> {
+        let name = "MCAP output".to_string();
+        let writer = BagWriter::with_name(out, name.clone(), &options.write)?;
+        Self::start(writer, name, options)
+    }
+
+    fn start(
+        writer: BagWriter<W>,
+        name: String,
+        options: &ThreadedOptions,
+    ) -> Result<Self, BagError> {
+        let stats = Arc::new(WriterStats::default());
+        let thread = Thread::new(writer, Arc::clone(&stats), options.flush_interval);
+        let spawn = std::thread::Builder::new().name("hodyn-bag-writer".into());
+        let (feed, spawned) = match options.policy {
+            Policy::Block => {
+                let (to_writer, from_caller) = mpsc::sync_channel::<Batch>(BATCHES);
+                let (to_caller, spare) = mpsc::sync_channel::<Batch>(BATCHES);
+                for _ in 1..BATCHES {
+                    // (Cannot fail: the receiver is alive and the channel has room for all.)
+                    let _ = to_caller.send(Batch::default());
+                }
+                let spawned = spawn.spawn(move || thread.run_owned(&from_caller, &to_caller));
+                let feed = Feed::Owned {
+                    batch: Batch::default(),
+                    to_writer: Some(to_writer),
+                    spare,
+                };
+                (feed, spawned)
+            }
+            Policy::DropAndCount => {
+                let slot = Arc::new(Mutex::new(Batch::default()));
+                let (wake, woken) = mpsc::sync_channel::<()>(1);
+                let thread_slot = Arc::clone(&slot);
+                let spawned = spawn.spawn(move || thread.run_shared(&thread_slot, &woken));
+                (
+                    Feed::Shared {
+                        slot,
+                        wake: Some(wake),
+                    },
+                    spawned,
+                )
+            }
+        };
+        let thread = spawned.map_err(|cause| BagError::Io {
+            path: PathBuf::from(&name),
+            cause,
+        })?;
         Ok(Self {
             topics: Vec::new(),
-            batch: Batch::default(),
-            to_writer: Some(to_writer),
-            spare,
+            feed,
             thread: Some(thread),
+            stats,
             stopped: false,
             messages_queued: 0,
             name,
         })
+    }
+
+    /// Counters shared with the writer thread: messages written and dropped, the error that
+    /// stopped it.
+    pub fn stats(&self) -> &Arc<WriterStats> {
+        &self.stats
     }
 
     /// As [`BagWriter::add_topic`].
@@ -154,7 +254,7 @@ impl<W: Write + Seek + Send + 'static> ThreadedBagWriter<W> {
     }
 
     /// Checks the topic as `BagWriter::register` does (same type: no-op; another: error) and
-    /// queues its registration.
+    /// queues its registration (never dropped: later messages need it).
     fn register(&mut self, spec: TopicSpec) -> Result<(), BagError> {
         if let Some(existing) = self.topics.iter().find(|t| t.name == spec.topic) {
             if existing.type_name == spec.type_name {
@@ -170,8 +270,11 @@ impl<W: Write + Seek + Send + 'static> ThreadedBagWriter<W> {
             name: spec.topic.clone(),
             type_name: spec.type_name.clone(),
         });
-        self.batch.records.push(Record::Topic(Box::new(spec)));
-        self.hand_over_if_full()
+        self.append(false, |batch| {
+            batch.records.push(Record::Topic(Box::new(spec)));
+            Ok(())
+        })
+        .map(drop)
     }
 
     fn topic_index(&self, topic: &str) -> Option<usize> {
@@ -200,15 +303,16 @@ impl<W: Write + Seek + Send + 'static> ThreadedBagWriter<W> {
                 requested: T::TYPE_NAME.to_string(),
             });
         }
-        let start = self.batch.bytes.len();
-        if let Err(cause) = msgs::encode_cdr_into(msg, &mut self.batch.bytes) {
-            self.batch.bytes.truncate(start);
-            return Err(BagError::Cdr {
-                topic: topic.to_string(),
-                cause,
-            });
-        }
-        self.push_message(index, stamp_ns)
+        self.append_message(index, stamp_ns, |bytes| {
+            let start = bytes.len();
+            msgs::encode_cdr_into(msg, bytes).map_err(|cause| {
+                bytes.truncate(start);
+                BagError::Cdr {
+                    topic: topic.to_string(),
+                    cause,
+                }
+            })
+        })
     }
 
     /// As [`BagWriter::write_cdr`]: copies the payload into the batch.
@@ -216,48 +320,99 @@ impl<W: Write + Seek + Send + 'static> ThreadedBagWriter<W> {
         let Some(index) = self.topic_index(topic) else {
             return Err(BagError::UnknownTopic(topic.to_string()));
         };
-        self.batch.bytes.extend_from_slice(cdr);
-        self.push_message(index, stamp_ns)
+        self.append_message(index, stamp_ns, |bytes| {
+            bytes.extend_from_slice(cdr);
+            Ok(())
+        })
     }
 
-    fn push_message(&mut self, index: usize, stamp_ns: u64) -> Result<(), BagError> {
-        // Topic numbers fit: mcap channel ids are u16.
-        self.batch.records.push(Record::Message {
-            topic: index as u32,
-            stamp_ns,
-            end: self.batch.bytes.len(),
-        });
-        self.messages_queued += 1;
-        self.hand_over_if_full()
-    }
-
-    /// Messages handed to the writer so far (written once [`finish`](Self::finish) returns).
-    pub fn messages_written(&self) -> u64 {
-        self.messages_queued
-    }
-
-    fn hand_over_if_full(&mut self) -> Result<(), BagError> {
-        if self.batch.is_full() {
-            self.hand_over()?;
+    /// Appends a message on topic number `index` whose payload `encode` adds to the bytes.
+    fn append_message(
+        &mut self,
+        index: usize,
+        stamp_ns: u64,
+        encode: impl FnOnce(&mut Vec<u8>) -> Result<(), BagError>,
+    ) -> Result<(), BagError> {
+        let appended = self.append(true, |batch| {
+            encode(&mut batch.bytes)?;
+            // Topic numbers fit: mcap channel ids are u16.
+            batch.records.push(Record::Message {
+                topic: index as u32,
+                stamp_ns,
+                end: batch.bytes.len(),
+            });
+            Ok(())
+        })?;
+        if appended {
+            self.messages_queued += 1;
         }
         Ok(())
     }
 
-    /// Sends the current batch to the writer thread and takes a spare one (waiting for it
-    /// when all are in use: back pressure, never loss).
+    /// Fills the batch the caller writes into; `Ok(false)` when a message is dropped (queue
+    /// full) or ignored (stopped) under [`Policy::DropAndCount`].
+    fn append(
+        &mut self,
+        message: bool,
+        fill: impl FnOnce(&mut Batch) -> Result<(), BagError>,
+    ) -> Result<bool, BagError> {
+        match &mut self.feed {
+            Feed::Owned { batch, .. } => {
+                fill(batch)?;
+                if batch.is_full() {
+                    self.hand_over()?;
+                }
+                Ok(true)
+            }
+            Feed::Shared { slot, wake } => {
+                if self.stats.is_stopped() {
+                    return Ok(false);
+                }
+                let mut batch = slot.lock().unwrap_or_else(PoisonError::into_inner);
+                let queue_full =
+                    batch.records.len() >= QUEUE_RECORDS || batch.bytes.len() >= QUEUE_BYTES;
+                if message && queue_full {
+                    self.stats.dropped.fetch_add(1, Ordering::Relaxed);
+                    return Ok(false);
+                }
+                fill(&mut batch)?;
+                let full = batch.is_full();
+                drop(batch);
+                if full && let Some(wake) = wake {
+                    // Full: the thread is awake already, a swap is coming.
+                    let _ = wake.try_send(());
+                }
+                Ok(true)
+            }
+        }
+    }
+
+    /// Messages handed to the writer so far (written once [`finish`](Self::finish) returns;
+    /// dropped ones are not counted).
+    pub fn messages_written(&self) -> u64 {
+        self.messages_queued
+    }
+
+    /// [`Policy::Block`]: sends the current batch to the writer thread and takes a spare one
+    /// (waiting for it when all are in use: back pressure, never loss).
     fn hand_over(&mut self) -> Result<(), BagError> {
         if self.stopped {
             return Err(BagError::WriterStopped(self.name.clone()));
         }
-        let Some(to_writer) = &self.to_writer else {
+        let Feed::Owned {
+            batch,
+            to_writer: Some(to_writer),
+            spare,
+        } = &mut self.feed
+        else {
             return Err(BagError::WriterStopped(self.name.clone()));
         };
-        let spare = match self.spare.recv() {
+        let spare = match spare.recv() {
             Ok(spare) => spare,
             // The writer thread has ended: it failed.
             Err(_) => return Err(self.thread_error()),
         };
-        let full = std::mem::replace(&mut self.batch, spare);
+        let full = std::mem::replace(batch, spare);
         if to_writer.send(full).is_err() {
             return Err(self.thread_error());
         }
@@ -267,20 +422,32 @@ impl<W: Write + Seek + Send + 'static> ThreadedBagWriter<W> {
     /// The writer thread's result once it has ended early (an error).
     fn thread_error(&mut self) -> BagError {
         self.stopped = true;
-        self.to_writer = None;
+        self.hang_up();
         match self.join() {
             Err(err) => err,
             Ok(_) => BagError::WriterStopped(self.name.clone()),
         }
     }
 
+    /// Tells the thread that nothing more comes: it writes what it has and finishes the file.
+    fn hang_up(&mut self) {
+        match &mut self.feed {
+            Feed::Owned {
+                batch, to_writer, ..
+            } => {
+                if let Some(to_writer) = to_writer.take() {
+                    // A failed send means the thread has ended with an error: join says which.
+                    let _ = to_writer.send(std::mem::take(batch));
+                }
+            }
+            Feed::Shared { wake, .. } => *wake = None,
+        }
+    }
+
     fn join(&mut self) -> Result<W, BagError> {
         match self.thread.take().map(JoinHandle::join) {
             Some(Ok(result)) => result,
-            Some(Err(_)) => Err(BagError::Io {
-                path: PathBuf::from(&self.name),
-                source: std::io::Error::other("the MCAP writer thread panicked"),
-            }),
+            Some(Err(_)) => Err(BagError::WriterPanicked(PathBuf::from(&self.name))),
             None => Err(BagError::WriterStopped(self.name.clone())),
         }
     }
@@ -291,11 +458,7 @@ impl<W: Write + Seek + Send + 'static> ThreadedBagWriter<W> {
         if self.stopped {
             return Err(BagError::WriterStopped(self.name.clone()));
         }
-        if let Some(to_writer) = self.to_writer.take() {
-            let last = std::mem::take(&mut self.batch);
-            // A failed send means the thread has ended with an error: join says which.
-            let _ = to_writer.send(last);
-        }
+        self.hang_up();
         self.stopped = true;
         self.join()
     }
@@ -305,46 +468,9 @@ impl<W: Write + Seek + Send + 'static> Drop for ThreadedBagWriter<W> {
     /// Dropped without `finish` (an error elsewhere): the thread writes what it has, finishes
     /// the file as mcap's own drop does, and is joined.
     fn drop(&mut self) {
-        if let Some(to_writer) = self.to_writer.take() {
-            let _ = to_writer.send(std::mem::take(&mut self.batch));
-        }
+        self.hang_up();
         if let Some(thread) = self.thread.take() {
             let _ = thread.join();
         }
     }
-}
-
-/// The writer thread: replays each batch's records on `writer` in order, returns the batch,
-/// finishes the file when the caller hangs up. Stops at the first error (dropping the channels
-/// tells the caller).
-fn write_loop<W: Write + Seek>(
-    mut writer: BagWriter<W>,
-    from_caller: &Receiver<Batch>,
-    to_caller: &SyncSender<Batch>,
-) -> Result<W, BagError> {
-    let mut topic_names: Vec<String> = Vec::new();
-    while let Ok(mut batch) = from_caller.recv() {
-        let mut start = 0;
-        for record in batch.records.drain(..) {
-            match record {
-                Record::Topic(spec) => {
-                    writer.register(&spec)?;
-                    topic_names.push(spec.topic);
-                }
-                Record::Message {
-                    topic,
-                    stamp_ns,
-                    end,
-                } => {
-                    let name = &topic_names[topic as usize];
-                    writer.write_cdr(name, &batch.bytes[start..end], stamp_ns)?;
-                    start = end;
-                }
-            }
-        }
-        batch.clear();
-        // The caller may have finished (no more spares wanted): not an error.
-        let _ = to_caller.send(batch);
-    }
-    writer.finish()
 }

@@ -40,6 +40,92 @@ pub const SUMMARY_BYTES_PER_CHUNK_BOUND: usize =
 /// The Header record's `library`: fixed, so files do not depend on anything but their content.
 pub const LIBRARY: &str = concat!("hodyn ", env!("CARGO_PKG_VERSION"), " (mcap-rust)");
 
+/// How chunks are compressed.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Compression {
+    /// zstd at `level` (negative levels are zstd's fast levels).
+    Zstd { level: i32 },
+    /// LZ4 frames at the library's default (fast) level.
+    Lz4,
+    /// Uncompressed chunks.
+    None,
+}
+
+impl Compression {
+    /// The default: zstd at [`ZSTD_LEVEL`].
+    pub const DEFAULT: Self = Self::Zstd { level: ZSTD_LEVEL };
+}
+
+impl std::fmt::Display for Compression {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            Self::Zstd { .. } => f.write_str("zstd"),
+            Self::Lz4 => f.write_str("lz4"),
+            Self::None => f.write_str("none"),
+        }
+    }
+}
+
+/// A compression name that is not `zstd`, `lz4` or `none`.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+#[error("unknown compression `{0}`: expected zstd, lz4 or none")]
+pub struct UnknownCompression(pub String);
+
+impl std::str::FromStr for Compression {
+    type Err = UnknownCompression;
+
+    /// `zstd` (at [`ZSTD_LEVEL`]), `lz4` or `none`.
+    fn from_str(text: &str) -> Result<Self, Self::Err> {
+        match text {
+            "zstd" => Ok(Self::DEFAULT),
+            "lz4" => Ok(Self::Lz4),
+            "none" => Ok(Self::None),
+            other => Err(UnknownCompression(other.to_string())),
+        }
+    }
+}
+
+/// Chunk compression and size of a written file. The default is what every writer here used
+/// before these options existed (zstd at [`ZSTD_LEVEL`], [`CHUNK_SIZE_BYTES`]): the same calls
+/// give the same bytes.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct WriteOptions {
+    pub compression: Compression,
+    /// Target uncompressed chunk size (see [`CHUNK_SIZE_BYTES`]).
+    pub chunk_size_bytes: u64,
+}
+
+impl Default for WriteOptions {
+    fn default() -> Self {
+        Self {
+            compression: Compression::DEFAULT,
+            chunk_size_bytes: CHUNK_SIZE_BYTES,
+        }
+    }
+}
+
+impl WriteOptions {
+    /// The mcap crate's options for a file of `profile`.
+    pub(super) fn mcap_options(&self, profile: &str) -> mcap::WriteOptions {
+        let (compression, level) = match self.compression {
+            // mcap takes the level as u32 and hands it to zstd `as i32`: the cast round-trips.
+            Compression::Zstd { level } => (Some(mcap::Compression::Zstd), level as u32),
+            // 0: lz4's default (fast) level.
+            Compression::Lz4 => (Some(mcap::Compression::Lz4), 0),
+            Compression::None => (None, 0),
+        };
+        mcap::WriteOptions::new()
+            .profile(profile)
+            .library(LIBRARY)
+            .compression(compression)
+            .chunk_size(Some(self.chunk_size_bytes))
+            // Multi-threaded zstd keeps the open chunk inside the worker threads, so a kill
+            // would lose it even after flush(); single-threaded streams it to the file.
+            .compression_threads(0)
+            .compression_level(level)
+    }
+}
+
 struct Topic {
     channel_id: u16,
     type_name: String,
@@ -62,31 +148,44 @@ pub struct BagWriter<W: Write + Seek> {
 impl BagWriter<BufWriter<File>> {
     /// Creates (truncates) `path`.
     pub fn create(path: &Path) -> Result<Self, BagError> {
-        let file = File::create(path).map_err(|source| BagError::Io {
+        let file = File::create(path).map_err(|cause| BagError::Io {
             path: PathBuf::from(path),
-            source,
+            cause,
         })?;
-        Self::with_name(BufWriter::new(file), path.display().to_string())
+        Self::with_name(
+            BufWriter::new(file),
+            path.display().to_string(),
+            &WriteOptions::default(),
+        )
+    }
+
+    /// Creates (truncates) `path`, writing with `options`.
+    pub fn create_with(path: &Path, options: &WriteOptions) -> Result<Self, BagError> {
+        let file = File::create(path).map_err(|cause| BagError::Io {
+            path: PathBuf::from(path),
+            cause,
+        })?;
+        Self::with_name(BufWriter::new(file), path.display().to_string(), options)
     }
 }
 
 impl<W: Write + Seek> BagWriter<W> {
     /// A writer onto any seekable stream (e.g. `Cursor<Vec<u8>>`).
     pub fn new(out: W) -> Result<Self, BagError> {
-        Self::with_name(out, "MCAP output".to_string())
+        Self::with_name(out, "MCAP output".to_string(), &WriteOptions::default())
     }
 
-    fn with_name(out: W, name: String) -> Result<Self, BagError> {
-        let options = mcap::WriteOptions::new()
-            .profile(schema::PROFILE)
-            .library(LIBRARY)
-            .compression(Some(mcap::Compression::Zstd))
-            .chunk_size(Some(CHUNK_SIZE_BYTES))
-            // Multi-threaded zstd keeps the open chunk inside the worker threads, so a kill
-            // would lose it even after flush(); single-threaded streams it to the file.
-            .compression_threads(0)
-            // mcap takes the level as u32 and hands it to zstd `as i32`: the cast round-trips.
-            .compression_level(ZSTD_LEVEL as u32);
+    /// A writer onto any seekable stream with the given chunk compression and size.
+    pub fn with_options(out: W, options: &WriteOptions) -> Result<Self, BagError> {
+        Self::with_name(out, "MCAP output".to_string(), options)
+    }
+
+    pub(super) fn with_name(
+        out: W,
+        name: String,
+        options: &WriteOptions,
+    ) -> Result<Self, BagError> {
+        let options = options.mcap_options(schema::PROFILE);
         let mcap = options.create(out).map_err(|cause| BagError::Mcap {
             context: format!("{name}: writing the MCAP header"),
             cause,

@@ -1,72 +1,31 @@
-//! Live recording: messages go over a bounded channel to a thread that owns the MCAP writer,
-//! so the node's input path never waits for the disk. The thread flushes at least every
-//! [`FLUSH_INTERVAL`] of wall clock, so a crash loses at most that much.
+//! Live recording: a [`ThreadedBagWriter`] with [`ThreadedOptions::live`] (never blocks the
+//! node's input path: a full queue drops and counts; flushes at least every
+//! [`FLUSH_INTERVAL`] while messages come, so a crash loses at most about that much).
 //!
 //! A recording that cannot be written (the file cannot be created, the disk is full, any write
 //! error) **stops** at the first error: nothing more is written or queued, the error is kept
 //! ([`RecorderStats::failure`], for diagnostics) and returned by [`Recorder::finish`]. The node
 //! keeps running and publishing; recording is never a reason to stop the outputs.
 
+use std::fs::File;
+use std::io::BufWriter;
 use std::path::{Path, PathBuf};
-use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
-use std::sync::mpsc::{self, RecvTimeoutError, SyncSender, TrySendError};
-use std::sync::{Arc, OnceLock};
-use std::thread::JoinHandle;
-use std::time::{Duration, Instant};
+use std::sync::atomic::Ordering;
+use std::sync::{Arc, Mutex, PoisonError};
+use std::time::Duration;
 
-use crate::bag::{BagError, BagWriter, schema::QosProfile};
-use crate::msgs::{self, RosMessage};
+use crate::bag::threaded::{LIVE_FLUSH_INTERVAL, QUEUE_RECORDS};
+use crate::bag::{BagError, QosProfile, ThreadedBagWriter, ThreadedOptions, WriterStats};
+use crate::msgs::RosMessage;
 
 /// Longest time between flushes of the file.
-pub const FLUSH_INTERVAL: Duration = Duration::from_millis(100);
+pub const FLUSH_INTERVAL: Duration = LIVE_FLUSH_INTERVAL;
 
 /// Messages that may wait for the writer thread; beyond this, messages are dropped (counted).
-pub const QUEUE_CAPACITY: usize = 65_536;
+pub const QUEUE_CAPACITY: usize = QUEUE_RECORDS;
 
-enum Item {
-    Topic {
-        topic: String,
-        type_name: &'static str,
-        schema_text: &'static str,
-        type_hash: &'static str,
-        qos: QosProfile,
-    },
-    Message {
-        topic: String,
-        cdr: Vec<u8>,
-        stamp_ns: u64,
-    },
-}
-
-/// Shared counters of a recording.
-#[derive(Debug, Default)]
-pub struct RecorderStats {
-    pub written: AtomicU64,
-    pub dropped: AtomicU64,
-    pub errors: AtomicU64,
-    /// Set at the first error: from then on nothing is queued or written.
-    stopped: AtomicBool,
-    failure: OnceLock<String>,
-}
-
-impl RecorderStats {
-    /// The error that stopped the recording, if any.
-    pub fn failure(&self) -> Option<&str> {
-        self.failure.get().map(String::as_str)
-    }
-
-    fn fail(&self, err: &BagError) {
-        self.errors.fetch_add(1, Ordering::Relaxed);
-        if self.failure.set(err.to_string()).is_ok() {
-            tracing::error!("recording stopped: {err}");
-        }
-        self.stopped.store(true, Ordering::Release);
-    }
-
-    fn is_stopped(&self) -> bool {
-        self.stopped.load(Ordering::Acquire)
-    }
-}
+/// Shared counters of a recording (written, dropped, errors, the failure that stopped it).
+pub type RecorderStats = WriterStats;
 
 /// What [`Recorder::finish`] reports.
 #[derive(Debug, Clone, PartialEq, Eq)]
@@ -76,75 +35,17 @@ pub struct RecordingSummary {
     pub dropped: u64,
 }
 
-/// The recording thread's handle.
+type LiveWriter = ThreadedBagWriter<BufWriter<File>>;
+
+/// The recording's handle: shared-reference methods (the node calls them from behind its
+/// state's lock), each a short critical section on the writer's caller side.
 pub struct Recorder {
     path: PathBuf,
-    sender: Option<SyncSender<Item>>,
-    thread: Option<JoinHandle<Result<u64, BagError>>>,
+    /// `None` when the file could not be created (the recorder never ran).
+    writer: Mutex<Option<LiveWriter>>,
     stats: Arc<RecorderStats>,
-    /// Why the file could not be created (the recorder never ran).
+    /// Why the file could not be created.
     start_error: Option<BagError>,
-}
-
-/// The writer thread: writes what arrives, flushes on time, stops at the first error (then
-/// only drains the channel, so senders never see it full), finishes the file at disconnect.
-fn write_loop(
-    mut writer: BagWriter<std::io::BufWriter<std::fs::File>>,
-    receiver: &mpsc::Receiver<Item>,
-    stats: &RecorderStats,
-) -> Result<u64, BagError> {
-    let mut last_flush = Instant::now();
-    let mut first_error: Option<BagError> = None;
-    loop {
-        let wait = FLUSH_INTERVAL.saturating_sub(last_flush.elapsed());
-        match receiver.recv_timeout(wait) {
-            Ok(_) if first_error.is_some() => {}
-            Ok(item) => {
-                let result = match item {
-                    Item::Topic {
-                        topic,
-                        type_name,
-                        schema_text,
-                        type_hash,
-                        qos,
-                    } => writer.add_topic_raw(
-                        &topic,
-                        type_name,
-                        schema_text,
-                        &crate::bag::schema::channel_metadata_for(type_hash, &qos),
-                    ),
-                    Item::Message {
-                        topic,
-                        cdr,
-                        stamp_ns,
-                    } => writer.write_cdr(&topic, &cdr, stamp_ns).map(|()| {
-                        stats.written.fetch_add(1, Ordering::Relaxed);
-                    }),
-                };
-                if let Err(err) = result {
-                    stats.fail(&err);
-                    first_error = Some(err);
-                }
-            }
-            Err(RecvTimeoutError::Timeout) => {}
-            Err(RecvTimeoutError::Disconnected) => break,
-        }
-        if first_error.is_none() && last_flush.elapsed() >= FLUSH_INTERVAL {
-            if let Err(err) = writer.flush() {
-                stats.fail(&err);
-                first_error = Some(err);
-            }
-            last_flush = Instant::now();
-        }
-    }
-    if let Some(err) = first_error {
-        // The file stays as far as it got (`hodyn recover` salvages it); finishing it would
-        // only meet the same error again.
-        return Err(err);
-    }
-    let written = writer.messages_written();
-    writer.finish().inspect_err(|err| stats.fail(err))?;
-    Ok(written)
 }
 
 impl Recorder {
@@ -152,42 +53,25 @@ impl Recorder {
     /// recorder that is stopped from the start (see the module documentation): the error is in
     /// [`stats`](Self::stats) and [`finish`](Self::finish) returns it.
     pub fn start(path: &Path) -> Self {
-        let stats = Arc::new(RecorderStats::default());
-        let writer = match BagWriter::create(path) {
-            Ok(writer) => writer,
-            Err(err) => return Self::stopped(path, stats, err),
-        };
-        let (sender, receiver) = mpsc::sync_channel::<Item>(QUEUE_CAPACITY);
-        let thread_stats = Arc::clone(&stats);
-        let spawned = std::thread::Builder::new()
-            .name("hodyn-record".into())
-            .spawn(move || write_loop(writer, &receiver, &thread_stats));
-        match spawned {
-            Ok(thread) => Self {
+        match ThreadedBagWriter::create_with(path, &ThreadedOptions::live()) {
+            Ok(writer) => Self {
                 path: path.to_path_buf(),
-                sender: Some(sender),
-                thread: Some(thread),
-                stats,
+                stats: Arc::clone(writer.stats()),
+                writer: Mutex::new(Some(writer)),
                 start_error: None,
             },
-            Err(source) => {
-                let err = BagError::Io {
+            Err(err) => {
+                let stats = Arc::new(RecorderStats::default());
+                if stats.fail(&err) {
+                    tracing::error!("recording stopped: {err}");
+                }
+                Self {
                     path: path.to_path_buf(),
-                    source,
-                };
-                Self::stopped(path, stats, err)
+                    writer: Mutex::new(None),
+                    stats,
+                    start_error: Some(err),
+                }
             }
-        }
-    }
-
-    fn stopped(path: &Path, stats: Arc<RecorderStats>, err: BagError) -> Self {
-        stats.fail(&err);
-        Self {
-            path: path.to_path_buf(),
-            sender: None,
-            thread: None,
-            stats,
-            start_error: Some(err),
         }
     }
 
@@ -199,51 +83,47 @@ impl Recorder {
         &self.stats
     }
 
-    /// Declares `topic` with type `T` (before its first message).
-    pub fn add_topic<T: RosMessage>(&self, topic: &str, qos: QosProfile) {
-        self.send(Item::Topic {
-            topic: topic.to_owned(),
-            type_name: T::TYPE_NAME,
-            schema_text: T::SCHEMA_TEXT,
-            type_hash: T::TYPE_HASH,
-            qos,
-        });
-    }
-
-    /// Queues `msg` on `topic` (declared before) with log time `stamp_ns`; never blocks.
-    pub fn record<T: RosMessage>(&self, topic: &str, msg: &T, stamp_ns: u64) {
+    /// Runs `call` on the writer unless the recording has stopped; an error stops it, except
+    /// a message that cannot be encoded (counted and warned: the next may be fine).
+    fn with_writer(&self, topic: &str, call: impl FnOnce(&mut LiveWriter) -> Result<(), BagError>) {
         if self.stats.is_stopped() {
             return;
         }
-        match msgs::encode_cdr(msg) {
-            Ok(cdr) => self.record_cdr(topic, cdr, stamp_ns),
-            Err(err) => {
+        let mut guard = self.writer.lock().unwrap_or_else(PoisonError::into_inner);
+        let Some(writer) = guard.as_mut() else { return };
+        match call(writer) {
+            Ok(()) => {}
+            Err(err @ BagError::Cdr { .. }) => {
                 self.stats.errors.fetch_add(1, Ordering::Relaxed);
                 tracing::warn!("recording {topic}: {err}");
             }
-        }
-    }
-
-    /// Queues an encoded CDR payload; never blocks.
-    pub fn record_cdr(&self, topic: &str, cdr: Vec<u8>, stamp_ns: u64) {
-        self.send(Item::Message {
-            topic: topic.to_owned(),
-            cdr,
-            stamp_ns,
-        });
-    }
-
-    fn send(&self, item: Item) {
-        let Some(sender) = &self.sender else { return };
-        if self.stats.is_stopped() {
-            return;
-        }
-        match sender.try_send(item) {
-            Ok(()) => {}
-            Err(TrySendError::Full(_)) | Err(TrySendError::Disconnected(_)) => {
-                self.stats.dropped.fetch_add(1, Ordering::Relaxed);
+            Err(err) => {
+                if self.stats.fail(&err) {
+                    tracing::error!("recording stopped: {err}");
+                }
             }
         }
+    }
+
+    /// Declares `topic` with type `T` (before its first message).
+    pub fn add_topic<T: RosMessage>(&self, topic: &str, qos: QosProfile) {
+        self.with_writer(topic, |w| w.add_topic::<T>(topic, &qos));
+    }
+
+    /// Queues `msg` on `topic` with log time `stamp_ns`; never blocks.
+    pub fn record<T: RosMessage>(&self, topic: &str, msg: &T, stamp_ns: u64) {
+        self.with_writer(topic, |w| w.write(topic, msg, stamp_ns));
+    }
+
+    /// Queues an encoded CDR payload on a declared topic; never blocks.
+    pub fn record_cdr(&self, topic: &str, cdr: Vec<u8>, stamp_ns: u64) {
+        self.record_bytes(topic, &cdr, stamp_ns);
+    }
+
+    /// Queues a copy of an encoded CDR payload on a declared topic; never blocks, and
+    /// allocates nothing once the writer's batches have grown.
+    pub fn record_bytes(&self, topic: &str, cdr: &[u8], stamp_ns: u64) {
+        self.with_writer(topic, |w| w.write_cdr(topic, cdr, stamp_ns));
     }
 
     /// Writes what is queued, the summary and the footer, and closes the file; a stopped
@@ -252,31 +132,19 @@ impl Recorder {
         if let Some(err) = self.start_error.take() {
             return Err(err);
         }
-        self.sender = None;
-        let written = match self.thread.take().map(JoinHandle::join) {
-            Some(Ok(result)) => result?,
-            Some(Err(_)) => {
-                return Err(BagError::Io {
-                    path: self.path.clone(),
-                    source: std::io::Error::other("the recording thread panicked"),
-                });
-            }
-            None => 0,
-        };
+        let writer = self
+            .writer
+            .get_mut()
+            .unwrap_or_else(PoisonError::into_inner)
+            .take();
+        if let Some(writer) = writer {
+            writer.finish()?;
+        }
         Ok(RecordingSummary {
             path: self.path.clone(),
-            written,
+            written: self.stats.written.load(Ordering::Relaxed),
             dropped: self.stats.dropped.load(Ordering::Relaxed),
         })
-    }
-}
-
-impl Drop for Recorder {
-    fn drop(&mut self) {
-        self.sender = None;
-        if let Some(thread) = self.thread.take() {
-            let _ = thread.join();
-        }
     }
 }
 
@@ -285,6 +153,7 @@ mod tests {
     use super::*;
     use crate::bag::BagReader;
     use crate::msgs::std_msgs::msg::String as RosString;
+    use std::time::Instant;
 
     #[test]
     fn records_and_finishes_a_readable_file() {
