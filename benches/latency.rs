@@ -1,4 +1,4 @@
-//! End-to-end latency of the live node, all on loopback in a private domain (DESIGN.md §6),
+//! End-to-end latency of the live node, all on loopback in a private domain (docs/benchmarks.md),
 //! bounded in time: sample published → its outputs received, 1 kHz, 7 joints
 //! (tests/fixtures/dynamics/arm7.urdf, full dynamics), through the real `hodyn serve` binary;
 //! side by side, in the same run, the raw pub→sub latency of the same message
@@ -7,9 +7,9 @@
 //! A third path is the node's shape without its work: a relay process that republishes each
 //! sample (two DDS hops, like sample → node → output), so the node's own cost is the
 //! difference to it. Two nodes run: the default input thread (`/bench`) and, for comparison,
-//! the former design's tokio input task (`/bench_task`, `HODYN_INPUT_PATH=task`), or another
-//! variant: `HODYN_BENCH_COMPARE=spin|thread`, `HODYN_BENCH_COMPARE_PARAMS="cpu_affinity:=[1]"`.
-//! The paths alternate in 1 s rounds (raw, relay, node, node task, raw, …) so all see
+//! a variant (`/bench_task`): the spinning input thread (`HODYN_INPUT_PATH=spin`, the default;
+//! `HODYN_BENCH_COMPARE=spin|thread`), with `HODYN_BENCH_COMPARE_PARAMS="cpu_affinity:=[1]"`.
+//! The paths alternate in 1 s rounds (raw, relay, node, compared node, raw, …) so all see
 //! the same machine load. Each sample's send instant is stored before it is published; a publishing
 //! thread paces the stream (sleep, then spin the last 150 µs), receivers are tokio tasks.
 //! Outputs measured: `joint_higher_derivatives` (the node's first output for a sample) and
@@ -139,10 +139,10 @@ async fn bench() {
         .unwrap_or(if short { 1 } else { 5 });
     let dds = loopback_env(200);
     let names = joint_names();
-    let size = hodyn::ros::node::cdr_len(&sample(0, PERIOD_NS, &names));
+    let size = cdr_len(&sample(0, PERIOD_NS, &names));
     println!(
         "latency bench: {} joints, JointAccelerations {size} bytes CDR, 1 kHz, {rounds} × \
-         ({PER_ROUND} raw, relayed, through the node, through the task-path node), domain {}, loopback",
+         ({PER_ROUND} raw, relayed, through the node, through the compared node), domain {}, loopback",
         names.len(),
         dds.domain_id
     );
@@ -157,9 +157,9 @@ async fn bench() {
     let relay_out = subscription::<JointAccelerations>(&mut b, "/relay/out");
 
     let node = spawn_node(&dds, "/bench", None);
-    // The second node: its input path (HODYN_BENCH_COMPARE: `task`, the default, `spin` or
+    // The second node: its input path (HODYN_BENCH_COMPARE: `spin`, the default, or
     // `thread`) and extra parameters (HODYN_BENCH_COMPARE_PARAMS, e.g. "cpu_affinity:=[1]").
-    let compare_path = std::env::var("HODYN_BENCH_COMPARE").unwrap_or_else(|_| "task".into());
+    let compare_path = std::env::var("HODYN_BENCH_COMPARE").unwrap_or_else(|_| "spin".into());
     let compare_params: Vec<String> = std::env::var("HODYN_BENCH_COMPARE_PARAMS")
         .map(|v| v.split_whitespace().map(String::from).collect())
         .unwrap_or_default();
@@ -173,7 +173,7 @@ async fn bench() {
         &dds,
         "/bench_task",
         None,
-        &[(hodyn::ros::node::InputPath::ENV, &compare_path)],
+        &[(hodyn::ros::input::InputPath::ENV, &compare_path)],
         &compare_params,
     );
     let (_cs, mut s) = peer(&dds, "bench_sensor");
@@ -399,4 +399,9 @@ async fn bench() {
         println!("load average at the end: {}", load.trim());
     }
     remove_node_binary_copy();
+}
+
+/// The CDR size of a message (the table states the payload size).
+fn cdr_len<T: hodyn::msgs::RosMessage>(msg: &T) -> usize {
+    hodyn::msgs::encode_cdr(msg).map(|v| v.len()).unwrap_or(0)
 }

@@ -91,6 +91,27 @@ fn encode_into_reuses_the_buffer_and_matches_encode() {
 }
 
 #[test]
+fn big_endian_payloads_decode_per_their_header() {
+    let msg = bag_support::joint_higher_derivatives(3);
+    let mut big_endian = vec![0x00, 0x00, 0x00, 0x00]; // CDR_BE
+    big_endian.extend(cdr_encoding::to_vec::<_, byteorder::BigEndian>(&msg).unwrap());
+    assert_ne!(big_endian[4..], encode_cdr(&msg).unwrap()[4..]);
+    assert_eq!(
+        decode_cdr::<JointHigherDerivatives>(&big_endian).unwrap(),
+        msg
+    );
+    // Padding to a multiple of 4 is allowed after a big-endian message as after a little one.
+    let mut padded = big_endian.clone();
+    padded.extend([0; 3]);
+    assert_eq!(decode_cdr::<JointHigherDerivatives>(&padded).unwrap(), msg);
+    padded.push(0);
+    assert!(matches!(
+        decode_cdr::<JointHigherDerivatives>(&padded),
+        Err(CdrError::TrailingBytes { trailing: 4, .. })
+    ));
+}
+
+#[test]
 fn malformed_payloads_are_errors_that_name_the_type() {
     let good = encode_cdr(&bag_support::joint_higher_derivatives(1)).unwrap();
     let type_name = JointHigherDerivatives::TYPE_NAME;
@@ -99,11 +120,11 @@ fn malformed_payloads_are_errors_that_name_the_type() {
     assert!(matches!(err, CdrError::MissingHeader { .. }), "{err}");
     assert!(err.to_string().contains(type_name), "{err}");
 
-    let mut big_endian = good.clone();
-    big_endian[1] = 0x00; // CDR_BE
-    let err = decode_cdr::<JointHigherDerivatives>(&big_endian).unwrap_err();
+    let mut parameter_list = good.clone();
+    parameter_list[1] = 0x02; // PL_CDR_BE: not a plain message's encapsulation
+    let err = decode_cdr::<JointHigherDerivatives>(&parameter_list).unwrap_err();
     assert!(
-        matches!(err, CdrError::WrongEncapsulation { found: [0, 0], .. }),
+        matches!(err, CdrError::WrongEncapsulation { found: [0, 2], .. }),
         "{err}"
     );
     assert!(err.to_string().contains(type_name), "{err}");

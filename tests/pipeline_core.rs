@@ -663,7 +663,12 @@ fn outputs_round_trip_through_cdr_and_mcap() {
     for kind in 0..6 {
         let a: Vec<_> = of_kind(&out, kind);
         let b: Vec<_> = of_kind(&read, kind);
-        assert_eq!(a, b, "topic {}", Output::TOPICS[kind]);
+        assert_eq!(
+            a,
+            b,
+            "topic {}",
+            hodyn::pipeline::OutputKind::ALL[kind].topic()
+        );
     }
     assert!(of_kind(&out, 4).len() > 5 && !of_kind(&out, 5).is_empty());
 }

@@ -14,6 +14,7 @@ use ros_support::wait_matched;
 use futures::StreamExt;
 use hodyn::bag::BagReader;
 use hodyn::config::HodynConfig;
+use hodyn::driver::{Core, CoreError};
 use hodyn::dynamics::Model;
 use hodyn::msgs::builtin_interfaces::msg::Time;
 use hodyn::msgs::diagnostic_msgs::msg::{DiagnosticArray, DiagnosticStatus};
@@ -23,8 +24,9 @@ use hodyn::msgs::hodyn_msgs::srv::{
     Reset_Response,
 };
 use hodyn::msgs::std_msgs::msg::Header;
+use hodyn::pipeline::{Output as Published, Rejection};
 use hodyn::ros::dds::{self, DdsEnvironment, DiscoveryRange};
-use hodyn::ros::node::{self, Core, NodeOptionsHodyn, Published};
+use hodyn::ros::node::{self, NodeOptionsHodyn};
 use hodyn::ros::params::to_raw;
 use hodyn::ros::ros_args::RosArgs;
 use ros2_client::parameters::raw;
@@ -43,9 +45,17 @@ impl Core for StandIn {
         &mut self,
         input: &JointAccelerations,
         out: &mut Vec<Published>,
-    ) -> Result<(), String> {
-        if input.acceleration.iter().any(|a| !a.is_finite()) {
-            return Err("non_finite".into());
+    ) -> Result<(), Rejection> {
+        if let Some((joint, value)) = input
+            .name
+            .iter()
+            .zip(&input.acceleration)
+            .find(|(_, a)| !a.is_finite())
+        {
+            return Err(Rejection::NonFinite {
+                joint: joint.clone(),
+                value: *value,
+            });
         }
         self.processed += 1;
         out.push(Published::Derivatives(JointHigherDerivatives {
@@ -96,8 +106,10 @@ impl Core for StandIn {
             ..Default::default()
         }
     }
-    fn set_max_gap(&mut self, max_gap_s: f64) -> Result<(), String> {
-        *self.max_gap.lock().map_err(|e| e.to_string())? = max_gap_s;
+    fn set_max_gap(&mut self, max_gap_s: f64) -> Result<(), CoreError> {
+        if let Ok(mut max_gap) = self.max_gap.lock() {
+            *max_gap = max_gap_s;
+        }
         Ok(())
     }
 }
@@ -142,7 +154,9 @@ async fn topics_services_parameters_and_recording() {
     let factory_gap = Arc::clone(&max_gap);
     let factory: node::CoreFactory = Box::new(move |config: &HodynConfig, model: Option<Model>| {
         assert!(model.is_none(), "no model was configured");
-        *factory_gap.lock().map_err(|e| e.to_string())? = config.input_max_gap_s;
+        if let Ok(mut max_gap) = factory_gap.lock() {
+            *max_gap = config.input_max_gap_s;
+        }
         Ok(Box::new(StandIn {
             max_gap: Arc::clone(&factory_gap),
             processed: 0,
@@ -171,7 +185,6 @@ async fn topics_services_parameters_and_recording() {
             ros_args,
             config_files: vec![],
             dds: loopback(domain_id),
-            live: None,
             extra_parameters: vec![],
         },
         factory,

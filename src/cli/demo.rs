@@ -5,19 +5,23 @@
 use std::io::{IsTerminal, Write};
 use std::path::PathBuf;
 use std::process::ExitCode;
-use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
 
 use anyhow::Context as _;
 use hodyn::config::ParameterValue;
+use hodyn::msgs::RosMessage;
 use hodyn::msgs::builtin_interfaces::msg::Time;
-use hodyn::msgs::hodyn_msgs::msg::JointAccelerations;
+use hodyn::msgs::diagnostic_msgs::msg::DiagnosticArray;
+use hodyn::msgs::hodyn_msgs::msg::{
+    AccelerationEnergies, HigherOrderTorques, JointAccelerations, JointHigherDerivatives,
+};
 use hodyn::msgs::std_msgs::msg::Header;
+use hodyn::pipeline::OutputKind;
 use hodyn::ros::dds::{self, DdsEnvironment, DiscoveryRange};
-use hodyn::ros::node::{self, LiveStatus, NodeOptionsHodyn};
+use hodyn::ros::node::{self, NodeOptionsHodyn};
 use hodyn::ros::ros_args::RosArgs;
 use hodyn::synth::{self, Scenario};
-use ros2_client::{Name, NodeName, NodeOptions};
+use ros2_client::{Name, Node, NodeName, NodeOptions, Subscription};
 
 const FANUC_URDF: &str = include_str!("../../robots/fanuc_arm.urdf");
 const TWO_TR_URDF: &str = include_str!("../../robots/two_tr.urdf");
@@ -25,7 +29,7 @@ const TWO_TR_URDF: &str = include_str!("../../robots/two_tr.urdf");
 /// Which simulated robot.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
 pub enum DemoRobot {
-    /// The Fanuc arm turning one joint 0 → π in 1.7 s, sampled at 30 Hz (the seed experiment).
+    /// The Fanuc arm turning one joint 0 → π in 1.7 s, sampled at 30 Hz (the interpolation paper's experiment).
     Fanuc,
     /// The 2TR robot (two prismatic joints and a revolute one), 50 Hz.
     TwoTr,
@@ -75,15 +79,94 @@ fn format_opt(value: Option<f64>, unit: &str) -> String {
     }
 }
 
-fn status_line(s: &LiveStatus) -> String {
+/// What the status line shows, from the node's own topics (the demo subscribes like any
+/// other ROS 2 tool would).
+#[derive(Clone, Debug, Default)]
+struct Status {
+    input_rate_hz: f64,
+    latest_jerk: Option<f64>,
+    latest_snap: Option<f64>,
+    latest_e1: Option<f64>,
+    latest_q_dot: Option<f64>,
+    /// Largest |jerk| and |snap| of the first joint so far.
+    peak_jerk: f64,
+    peak_snap: f64,
+    processing_p50_us: f64,
+    processing_p99_us: f64,
+}
+
+/// The demo's subscriptions to the node's outputs.
+struct Watch {
+    derivatives: Subscription<JointHigherDerivatives>,
+    energies: Subscription<AccelerationEnergies>,
+    torques: Subscription<HigherOrderTorques>,
+    diagnostics: Subscription<DiagnosticArray>,
+}
+
+fn subscribe<T: RosMessage + ros2_client::Message>(
+    node: &mut Node,
+    kind: OutputKind,
+) -> anyhow::Result<Subscription<T>> {
+    let qos = hodyn::ros::output_qos(kind.spec().qos);
+    let name = Name::parse(kind.recorded_topic()).map_err(|e| anyhow::anyhow!("{e:?}"))?;
+    let topic = node
+        .create_topic(&name, dds::message_type_name::<T>(), &qos)
+        .map_err(|e| anyhow::anyhow!("topic {}: {e:?}", kind.recorded_topic()))?;
+    node.create_subscription::<T>(&topic, Some(qos))
+        .map_err(|e| anyhow::anyhow!("subscribing to {}: {e:?}", kind.recorded_topic()))
+}
+
+impl Watch {
+    fn new(node: &mut Node) -> anyhow::Result<Self> {
+        Ok(Self {
+            derivatives: subscribe(node, OutputKind::Derivatives)?,
+            energies: subscribe(node, OutputKind::Energies)?,
+            torques: subscribe(node, OutputKind::Torques)?,
+            diagnostics: subscribe(node, OutputKind::Diagnostics)?,
+        })
+    }
+
+    /// Takes everything that arrived since the last call into `s`.
+    fn update(&self, s: &mut Status) {
+        while let Ok(Some((d, _))) = self.derivatives.take() {
+            s.latest_jerk = d.jerk.first().copied();
+            s.latest_snap = d.snap.first().copied();
+            s.peak_jerk = s.peak_jerk.max(s.latest_jerk.unwrap_or(0.0).abs());
+            s.peak_snap = s.peak_snap.max(s.latest_snap.unwrap_or(0.0).abs());
+        }
+        while let Ok(Some((e, _))) = self.energies.take() {
+            s.latest_e1 = Some(e.first_order);
+        }
+        while let Ok(Some((t, _))) = self.torques.take() {
+            s.latest_q_dot = t.effort_first_derivative.first().copied();
+        }
+        while let Ok(Some((array, _))) = self.diagnostics.take() {
+            let node_status = array
+                .status
+                .iter()
+                .find(|st| st.name.starts_with("hodyn: node"));
+            for kv in node_status.into_iter().flat_map(|st| &st.values) {
+                let value = kv.value.parse().unwrap_or(0.0);
+                match kv.key.as_str() {
+                    "input_rate_hz" => s.input_rate_hz = value,
+                    "processing_p50_us" => s.processing_p50_us = value,
+                    "processing_p99_us" => s.processing_p99_us = value,
+                    _ => {}
+                }
+            }
+        }
+    }
+}
+
+fn status_line(s: &Status) -> String {
     format!(
-        "in {:>5.1} Hz | jerk {} | snap {} | E1 {} | Q' {} | in node {:>6.1} µs (processing p99 {:>6.1})",
+        "in {:>5.1} Hz | jerk {} | snap {} | E1 {} | Q' {} | processing p50 {:>6.1} µs, p99 {:>6.1} µs",
         s.input_rate_hz,
         format_opt(s.latest_jerk, "rad/s³"),
         format_opt(s.latest_snap, "rad/s⁴"),
         format_opt(s.latest_e1, "W"),
         format_opt(s.latest_q_dot, "N·m/s"),
-        s.latest_latency_us.unwrap_or(0.0),
+        s.processing_p50_us,
         s.processing_p99_us,
     )
 }
@@ -111,7 +194,6 @@ pub fn run(args: DemoArgs) -> anyhow::Result<ExitCode> {
     };
     let _ = period_ns;
 
-    let live = Arc::new(Mutex::new(LiveStatus::default()));
     let runtime = tokio::runtime::Builder::new_multi_thread()
         .worker_threads(2)
         .enable_all()
@@ -130,14 +212,13 @@ pub fn run(args: DemoArgs) -> anyhow::Result<ExitCode> {
         dds.domain_id,
         record.display()
     );
-    let result: anyhow::Result<(node::RunSummary, u64)> = runtime.block_on(async {
+    let result: anyhow::Result<(node::RunSummary, u64, Status)> = runtime.block_on(async {
         let (stop_node_tx, stop_node_rx) = tokio::sync::oneshot::channel::<()>();
         let node_task = tokio::spawn(node::run(
             NodeOptionsHodyn {
                 ros_args: RosArgs::default(),
                 config_files: Vec::new(),
                 dds,
-                live: Some(Arc::clone(&live)),
                 extra_parameters: vec![
                     (
                         "robot_description".to_owned(),
@@ -149,7 +230,7 @@ pub fn run(args: DemoArgs) -> anyhow::Result<ExitCode> {
                     ),
                 ],
             },
-            hodyn::ros::pipeline_core::factory(),
+            hodyn::driver::pipeline_factory(),
             Box::pin(async move {
                 let _ = stop_node_rx.await;
             }),
@@ -167,6 +248,8 @@ pub fn run(args: DemoArgs) -> anyhow::Result<ExitCode> {
             .spinner()
             .map_err(|e| anyhow::anyhow!("sensor spinner: {e:?}"))?;
         let sensor_spinner = tokio::spawn(spinner.spin());
+        let watch = Watch::new(&mut sensor)?;
+        let mut status = Status::default();
         let qos = dds::sensor_data_qos();
         let topic = sensor
             .create_topic(
@@ -226,7 +309,8 @@ pub fn run(args: DemoArgs) -> anyhow::Result<ExitCode> {
             }
             if last_status.elapsed() >= status_every {
                 last_status = Instant::now();
-                let line = live.lock().map(|s| status_line(&s)).unwrap_or_default();
+                watch.update(&mut status);
+                let line = status_line(&status);
                 if terminal {
                     print!("\r\x1b[2K{line}");
                 } else {
@@ -240,6 +324,8 @@ pub fn run(args: DemoArgs) -> anyhow::Result<ExitCode> {
         }
         // Let the last samples arrive, then stop the node (it finishes the recording).
         tokio::time::sleep(Duration::from_millis(200)).await;
+        watch.update(&mut status);
+        drop(watch);
         drop(publisher);
         drop(sensor);
         let _ = tokio::time::timeout(Duration::from_millis(500), sensor_spinner).await;
@@ -248,11 +334,10 @@ pub fn run(args: DemoArgs) -> anyhow::Result<ExitCode> {
             .await
             .context("the node did not stop within 10 s")?
             .context("the node task failed")??;
-        Ok((summary, sent))
+        Ok((summary, sent, status))
     });
-    let (summary, sent) = result?;
+    let (summary, sent, status) = result?;
     runtime.shutdown_timeout(Duration::from_millis(500));
-    let status = live.lock().map(|s| s.clone()).unwrap_or_default();
     println!("hodyn demo: summary");
     println!(
         "  samples: {sent} published by the sensor, {} received by the node, {} rejected",

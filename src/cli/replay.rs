@@ -25,9 +25,12 @@ use std::process::ExitCode;
 use std::time::Instant;
 
 use anyhow::{Context as _, bail};
+use hodyn::bag::schema::MESSAGE_ENCODING;
 use hodyn::bag::{BagMessage, BagReader, ThreadedBagWriter};
 use hodyn::config::{HodynConfig, params_file};
-use hodyn::dynamics::{Model, ModelConfig};
+use hodyn::driver::bag_sink::BagSink;
+use hodyn::driver::{Driver, SampleError, Sink as _, model_from_urdf};
+use hodyn::dynamics::Model;
 use hodyn::msgs::RosMessage;
 use hodyn::msgs::diagnostic_msgs::msg::DiagnosticArray;
 use hodyn::msgs::hodyn_msgs::msg::{
@@ -35,19 +38,11 @@ use hodyn::msgs::hodyn_msgs::msg::{
     SegmentArray,
 };
 use hodyn::msgs::sensor_msgs::msg::JointState;
-use hodyn::pipeline::{Output, Pipeline};
+use hodyn::pipeline::{OutputKind, Pipeline};
 
 /// Arguments of `hodyn replay`.
 #[derive(clap::Args, Debug)]
-#[command(after_help = "\
-OUT holds the input messages unchanged and every output on /joint_higher_derivatives,
-/acceleration_energies, /higher_order_torques, /estimated_joint_states, /segments, /diagnostics.
-Exit status: 0, 1 when --expect finds differences (a summary names the first), 2 on errors.
-
-Examples (from the repository root):
-  hodyn synth fanuc-rotation --out in.mcap
-  hodyn replay in.mcap --config launch-configs/fanuc.params.yaml --out out.mcap
-  hodyn replay bags/two-tr.mcap --config launch-configs/two_tr.params.yaml --out out.mcap --expect bags/two-tr.expected.mcap")]
+#[command(after_help = after_help())]
 pub struct ReplayArgs {
     /// The recording to replay (any ros2-profile MCAP).
     pub input: PathBuf,
@@ -74,28 +69,35 @@ pub struct ReplayArgs {
 
 pub const JOINT_ACCELERATIONS: &str = JointAccelerations::TYPE_NAME;
 
-/// The topics `--expect` compares.
-pub const COMPARED_TOPICS: [&str; 5] = [
-    "/joint_higher_derivatives",
-    "/acceleration_energies",
-    "/higher_order_torques",
-    "/estimated_joint_states",
-    "/segments",
-];
+/// The help text after the options: OUT's topics come from the output table.
+fn after_help() -> String {
+    let topics: Vec<&str> = OutputKind::ALL
+        .iter()
+        .map(|kind| kind.recorded_topic())
+        .collect();
+    // Two lines, as wide as the rest of the help.
+    let (first, second) = topics.split_at(1);
+    format!(
+        "\
+OUT holds the input messages unchanged and every output on {},
+{}.
+Exit status: 0, 1 when --expect finds differences (a summary names the first), 2 on errors.
 
-/// The OUT topic of each output kind ([`Output::kind`], namespace `/`).
-const OUTPUT_TOPICS: [&str; 6] = [
-    "/joint_higher_derivatives",
-    "/acceleration_energies",
-    "/higher_order_torques",
-    "/estimated_joint_states",
-    "/segments",
-    "/diagnostics",
-];
+Examples (from the repository root):
+  hodyn synth fanuc-rotation --out in.mcap
+  hodyn replay in.mcap --config launch-configs/fanuc.params.yaml --out out.mcap
+  hodyn replay bags/two-tr.mcap --config launch-configs/two_tr.params.yaml --out out.mcap --expect bags/two-tr.expected.mcap",
+        first.join(", "),
+        second.join(", ")
+    )
+}
 
-/// The OUT topic of an output (namespace `/`).
-pub fn output_topic(output: &Output) -> &'static str {
-    OUTPUT_TOPICS[output.kind()]
+/// The topics `--expect` compares (OUT's topic of every compared output kind).
+pub fn compared_topics() -> impl Iterator<Item = &'static str> {
+    OutputKind::ALL
+        .into_iter()
+        .filter(|kind| kind.spec().compared)
+        .map(OutputKind::recorded_topic)
 }
 
 /// Reads the parameters of node `/hodyn` from a params file (or the defaults).
@@ -124,30 +126,8 @@ pub fn load_model(config: &HodynConfig) -> anyhow::Result<Option<Model>> {
     } else {
         return Ok(None);
     };
-    let model_config = ModelConfig {
-        joints: (!config.joints.is_empty()).then(|| config.joints.clone()),
-        gravity: config.gravity,
-        ..ModelConfig::default()
-    };
-    let model = Model::from_urdf_str(&urdf, &model_config).with_context(|| source.clone())?;
+    let model = model_from_urdf(&urdf, config).with_context(|| source.clone())?;
     Ok(Some(model))
-}
-
-fn write_output<W: std::io::Write + std::io::Seek + Send + 'static>(
-    writer: &mut ThreadedBagWriter<W>,
-    output: &Output,
-    log_time_ns: u64,
-) -> anyhow::Result<()> {
-    let topic = output_topic(output);
-    match output {
-        Output::Derivatives(m) => writer.write(topic, m, log_time_ns),
-        Output::Energies(m) => writer.write(topic, m, log_time_ns),
-        Output::Torques(m) => writer.write(topic, m, log_time_ns),
-        Output::JointState(m) => writer.write(topic, m, log_time_ns),
-        Output::Segments(m) => writer.write(topic, m, log_time_ns),
-        Output::Diagnostics(m) => writer.write(topic, m, log_time_ns),
-    }?;
-    Ok(())
 }
 
 /// Decodes a message of a type hodyn knows into JSON (for comparisons and dumps).
@@ -197,11 +177,11 @@ pub fn run(args: &ReplayArgs) -> anyhow::Result<ExitCode> {
         );
     }
     // The MCAP write (records, zstd) runs on its own thread, overlapping the pipeline.
-    let mut writer = ThreadedBagWriter::create(&args.out).map_err(|e| anyhow::anyhow!("{e}"))?;
+    let writer = ThreadedBagWriter::create(&args.out).map_err(|e| anyhow::anyhow!("{e}"))?;
+    let mut sink = BagSink::new(writer);
+    let mut driver = Driver::new();
     let progress = progress_bar(reader.message_count());
-    let mut outputs = Vec::new();
     let mut samples_in = 0u64;
-    let mut per_kind = [0u64; OUTPUT_TOPICS.len()];
     let mut last_log_time = 0u64;
     let mut read_error = None;
     let mut input_channels = Vec::new();
@@ -238,7 +218,7 @@ pub fn run(args: &ReplayArgs) -> anyhow::Result<ExitCode> {
                 .as_ref()
                 .map(|s| String::from_utf8_lossy(&s.data).into_owned())
                 .unwrap_or_default();
-            writer.add_topic_raw(
+            sink.writer().add_topic_raw(
                 &channel.topic,
                 JOINT_ACCELERATIONS,
                 &schema_text,
@@ -246,38 +226,33 @@ pub fn run(args: &ReplayArgs) -> anyhow::Result<ExitCode> {
             )?;
             input_channels.push(channel.id);
         }
-        writer.write_cdr(&channel.topic, &message.data, message.log_time_ns)?;
+        sink.set_input_topic(&channel.topic);
         last_log_time = message.log_time_ns;
-        pipeline.recycle(&mut outputs);
-        match message.decode::<JointAccelerations>() {
-            Ok(sample) => {
-                if !joints_match {
-                    joints_match = sample.name.iter().any(|n| configured_joints.contains(n));
-                    note_joints(&mut input_joints, &sample.name);
-                }
-                let _ = pipeline.process(&sample, &mut outputs);
+        if channel.message_encoding == MESSAGE_ENCODING {
+            let result =
+                driver.process_cdr(&mut pipeline, &message.data, message.log_time_ns, &mut sink);
+            if !joints_match && !matches!(result, Err(SampleError::Malformed(_))) {
+                let names = &driver.sample().name;
+                joints_match = names.iter().any(|n| configured_joints.contains(n));
+                note_joints(&mut input_joints, names);
             }
-            Err(err) => {
-                pipeline.reject_malformed(err.to_string());
-            }
+        } else {
+            // Not CDR: kept in OUT as it was, counted as undecodable.
+            sink.input(&message.data, message.log_time_ns);
+            pipeline.reject_malformed(format!(
+                "{}: message encoding {:?}, not {MESSAGE_ENCODING}",
+                channel.topic, channel.message_encoding
+            ));
         }
-        for output in &outputs {
-            write_output(&mut writer, output, message.log_time_ns)?;
-            per_kind[output.kind()] += 1;
-        }
+        sink.take_error()?;
     }
-    pipeline.recycle(&mut outputs);
-    pipeline.finish(&mut outputs);
-    for output in &outputs {
-        write_output(&mut writer, output, last_log_time)?;
-        per_kind[output.kind()] += 1;
-    }
-    writer.finish()?;
-    let per_topic: BTreeMap<String, u64> = OUTPUT_TOPICS
+    driver.finish(&mut pipeline, last_log_time, &mut sink);
+    sink.finish()?;
+    let per_topic: BTreeMap<String, u64> = OutputKind::ALL
         .iter()
-        .zip(per_kind)
-        .filter(|&(_, count)| count > 0)
-        .map(|(topic, count)| (topic.to_string(), count))
+        .zip(driver.outputs_per_kind())
+        .filter(|&(_, count)| *count > 0)
+        .map(|(kind, count)| (kind.recorded_topic().to_owned(), *count))
         .collect();
     if let Some(bar) = progress {
         bar.finish_and_clear();
@@ -452,7 +427,7 @@ fn dump_json(bag: &Path, path: &Path) -> anyhow::Result<()> {
 fn compared_messages(path: &Path) -> anyhow::Result<BTreeMap<String, Vec<BagMessage>>> {
     let reader = BagReader::open(path)?;
     let mut topics: BTreeMap<String, Vec<BagMessage>> = BTreeMap::new();
-    for topic in COMPARED_TOPICS {
+    for topic in compared_topics() {
         topics.insert(topic.to_owned(), Vec::new());
     }
     for message in reader.messages() {

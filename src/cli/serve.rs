@@ -103,10 +103,9 @@ pub fn run(args: ServeArgs) -> anyhow::Result<ExitCode> {
                 ros_args,
                 config_files: args.config,
                 dds,
-                live: None,
                 extra_parameters: Vec::new(),
             },
-            hodyn::ros::pipeline_core::factory(),
+            hodyn::driver::pipeline_factory(),
             Box::pin(termination_signal()),
         )
         .await

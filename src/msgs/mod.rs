@@ -11,6 +11,9 @@
 use serde::Serialize;
 use serde::de::DeserializeOwned;
 
+pub mod cdr;
+pub use cdr::decode_cdr_into;
+
 include!(concat!(env!("OUT_DIR"), "/msgs.rs"));
 
 /// One field of a message as written in its definition.
@@ -84,8 +87,8 @@ pub enum CdrError {
     )]
     MissingHeader { type_name: &'static str, len: usize },
     #[error(
-        "{type_name}: unsupported CDR encapsulation {found:02x?} (expected CDR_LE 00 01, \
-         or CDR_BE 00 00 which hodyn does not decode)"
+        "{type_name}: unsupported CDR encapsulation {found:02x?} (expected CDR_LE 00 01 or \
+         CDR_BE 00 00)"
     )]
     WrongEncapsulation {
         type_name: &'static str,
@@ -131,37 +134,12 @@ pub fn encode_cdr<T: RosMessage>(msg: &T) -> Result<Vec<u8>, CdrError> {
     Ok(out)
 }
 
-/// Decodes a CDR payload (with its encapsulation header). Never panics on malformed input.
-/// Up to 3 bytes of trailing padding are accepted (rmw pads payloads to 4-byte multiples).
+/// Decodes a CDR payload (with its encapsulation header) under the policy of [`cdr`]:
+/// little or big endian per the header, up to 3 bytes of trailing padding. Never panics on
+/// malformed input.
 pub fn decode_cdr<T: RosMessage>(payload: &[u8]) -> Result<T, CdrError> {
-    let type_name = T::TYPE_NAME;
-    let len = payload.len();
-    if len < 4 {
-        return Err(CdrError::MissingHeader { type_name, len });
-    }
-    if payload[0..2] != CDR_LE_HEADER[0..2] {
-        return Err(CdrError::WrongEncapsulation {
-            type_name,
-            found: [payload[0], payload[1]],
-        });
-    }
-    let body = &payload[4..];
-    let (value, consumed) =
-        cdr_encoding::from_bytes::<T, byteorder::LittleEndian>(body).map_err(|cause| {
-            CdrError::Malformed {
-                type_name,
-                len,
-                cause,
-            }
-        })?;
-    let trailing = body.len().saturating_sub(consumed);
-    if trailing > 3 {
-        return Err(CdrError::TrailingBytes {
-            type_name,
-            len,
-            trailing,
-        });
-    }
+    let mut value = T::default();
+    decode_cdr_into(payload, &mut value)?;
     Ok(value)
 }
 

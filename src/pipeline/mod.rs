@@ -2,7 +2,7 @@
 //! clock, so live and replayed runs give identical outputs.
 //!
 //! [`Pipeline::process`] takes one `JointAccelerations` sample and appends every output message
-//! it causes (DESIGN.md §4 "Output timing"):
+//! it causes (docs/design.md#output-timing):
 //!
 //! - **Per sample** (`output.rate_hz` = 0): each accepted sample eventually yields exactly one
 //!   `JointHigherDerivatives` (+ `AccelerationEnergies` and `HigherOrderTorques` with a robot
@@ -48,12 +48,14 @@
 pub mod diagnostics;
 pub mod fit;
 mod messages;
+pub mod output;
 mod services;
 pub mod validate;
 
 use std::collections::VecDeque;
 
 pub use diagnostics::Counters;
+pub use output::{OUTPUT_KINDS, Output, OutputKind, OutputQos, OutputSpec};
 pub use services::{MAX_REPLY_BYTES, ReplyLimits};
 pub use validate::Rejection;
 
@@ -106,59 +108,6 @@ pub enum PipelineError {
         tracked: Vec<String>,
         model: Vec<String>,
     },
-}
-
-/// One output message of the pipeline.
-#[derive(Clone, Debug, PartialEq)]
-pub enum Output {
-    Derivatives(JointHigherDerivatives),
-    Energies(AccelerationEnergies),
-    Torques(HigherOrderTorques),
-    JointState(JointState),
-    Segments(SegmentArray),
-    Diagnostics(DiagnosticArray),
-}
-
-impl Output {
-    /// Every topic, in the order of the variants.
-    pub const TOPICS: [&'static str; 6] = [
-        "joint_higher_derivatives",
-        "acceleration_energies",
-        "higher_order_torques",
-        "estimated_joint_states",
-        "segments",
-        "/diagnostics",
-    ];
-
-    /// The topic, relative to the node's namespace (DESIGN.md §4), `/diagnostics` absolute.
-    pub fn topic(&self) -> &'static str {
-        Self::TOPICS[self.kind()]
-    }
-
-    /// Index of the variant (into [`TOPICS`](Self::TOPICS)).
-    pub fn kind(&self) -> usize {
-        match self {
-            Output::Derivatives(_) => 0,
-            Output::Energies(_) => 1,
-            Output::Torques(_) => 2,
-            Output::JointState(_) => 3,
-            Output::Segments(_) => 4,
-            Output::Diagnostics(_) => 5,
-        }
-    }
-
-    /// The header stamp, ns.
-    pub fn stamp_ns(&self) -> i64 {
-        let header = match self {
-            Output::Derivatives(m) => &m.header,
-            Output::Energies(m) => &m.header,
-            Output::Torques(m) => &m.header,
-            Output::JointState(m) => &m.header,
-            Output::Segments(m) => &m.header,
-            Output::Diagnostics(m) => &m.header,
-        };
-        header.stamp.as_nanos()
-    }
 }
 
 /// A sample held back because its stamp jumped further than `input.max_gap`.

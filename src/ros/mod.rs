@@ -3,10 +3,20 @@
 
 pub mod affinity;
 pub mod dds;
+mod diagnostics;
+mod entities;
+pub mod error;
 pub mod input;
+mod live_sink;
 pub mod node;
 pub mod params;
-pub mod pipeline_core;
+mod processing;
 pub mod qos;
 pub mod recorder;
 pub mod ros_args;
+mod services;
+pub mod startup;
+mod timing;
+
+pub use entities::{input_qos, output_qos};
+pub use timing::StageSummary;

@@ -1,5 +1,5 @@
 //! QoS of the node's service request readers: keep last 1, so that oversize requests cannot
-//! pile up in the DDS receive path (issue #6).
+//! pile up in the DDS receive path.
 //!
 //! RustDDS keeps up to max(64, history depth) samples of a topic in its cache, taken or not:
 //! 64 requests of 80 MB each (10⁷ stamps) stayed resident. The patched RustDDS of `vendor/`

@@ -61,5 +61,8 @@ pub fn without_diagnostics(outputs: &[Output]) -> Vec<Output> {
 }
 
 pub fn of_kind(outputs: &[Output], kind: usize) -> Vec<&Output> {
-    outputs.iter().filter(|o| o.kind() == kind).collect()
+    outputs
+        .iter()
+        .filter(|o| o.kind().index() == kind)
+        .collect()
 }

@@ -1,0 +1,109 @@
+//! A [`Sink`] that writes the inputs and outputs into an MCAP file, as `hodyn replay` does:
+//! inputs on their own topic as they were, outputs on `/<topic>` (namespace `/`), each output
+//! topic declared when its first message is written.
+
+use std::io::{Seek, Write};
+
+use super::Sink;
+use crate::bag::schema::channel_metadata_for;
+use crate::bag::{BagError, QosProfile, ThreadedBagWriter};
+use crate::pipeline::{OutputKind, OutputQos};
+
+/// Writes to a [`ThreadedBagWriter`]; the first write error stops writing and is kept for
+/// [`take_error`](Self::take_error).
+pub struct BagSink<W: Write + Seek + Send + 'static> {
+    writer: ThreadedBagWriter<W>,
+    /// The topic of the inputs that follow (declared by the caller).
+    input_topic: String,
+    declared: [bool; OutputKind::ALL.len()],
+    error: Option<BagError>,
+}
+
+/// The recording QoS of an output kind.
+pub fn bag_qos(qos: OutputQos) -> QosProfile {
+    match qos {
+        OutputQos::Reliable => QosProfile::RELIABLE,
+    }
+}
+
+impl<W: Write + Seek + Send + 'static> BagSink<W> {
+    pub fn new(writer: ThreadedBagWriter<W>) -> Self {
+        Self {
+            writer,
+            input_topic: String::new(),
+            declared: [false; OutputKind::ALL.len()],
+            error: None,
+        }
+    }
+
+    /// The writer, to declare input topics.
+    pub fn writer(&mut self) -> &mut ThreadedBagWriter<W> {
+        &mut self.writer
+    }
+
+    /// The topic the next inputs are written on (declared on the writer already).
+    pub fn set_input_topic(&mut self, topic: &str) {
+        if self.input_topic != topic {
+            self.input_topic.clear();
+            self.input_topic.push_str(topic);
+        }
+    }
+
+    /// The first write error so far, if any.
+    pub fn take_error(&mut self) -> Result<(), BagError> {
+        self.error.take().map_or(Ok(()), Err)
+    }
+
+    /// Finishes the file (or returns the first write error).
+    pub fn finish(mut self) -> Result<W, BagError> {
+        self.take_error()?;
+        self.writer.finish()
+    }
+
+    fn keep(&mut self, result: Result<(), BagError>) {
+        if let Err(error) = result
+            && self.error.is_none()
+        {
+            self.error = Some(error);
+        }
+    }
+
+    fn declare(&mut self, kind: OutputKind) -> Result<(), BagError> {
+        let spec = kind.spec();
+        self.writer.add_topic_raw(
+            kind.recorded_topic(),
+            spec.type_info.type_name,
+            spec.type_info.schema_text,
+            &channel_metadata_for(spec.type_info.type_hash, &bag_qos(spec.qos)),
+        )?;
+        self.declared[kind.index()] = true;
+        Ok(())
+    }
+}
+
+impl<W: Write + Seek + Send + 'static> Sink for BagSink<W> {
+    fn wants_input(&self) -> bool {
+        true
+    }
+
+    fn input(&mut self, cdr: &[u8], log_time_ns: u64) {
+        if self.error.is_none() {
+            let result = self.writer.write_cdr(&self.input_topic, cdr, log_time_ns);
+            self.keep(result);
+        }
+    }
+
+    fn output(&mut self, kind: OutputKind, _stamp_ns: i64, log_time_ns: u64, cdr: &mut Vec<u8>) {
+        if self.error.is_some() {
+            return;
+        }
+        if !self.declared[kind.index()] {
+            let declared = self.declare(kind);
+            self.keep(declared);
+        }
+        let result = self
+            .writer
+            .write_cdr(kind.recorded_topic(), cdr, log_time_ns);
+        self.keep(result);
+    }
+}

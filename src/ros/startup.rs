@@ -1,0 +1,90 @@
+//! What the node reads before any DDS entity exists: its name and parameters, the service
+//! wire format, and the robot model with the core built on it (so a bad path or URDF is one
+//! clear error, not one after the participant's shutdown messages).
+
+use std::path::PathBuf;
+
+use ros2_client::ServiceMapping;
+
+use super::dds::NameResolver;
+use super::error::NodeError;
+use super::ros_args::RosArgs;
+use crate::config::{HodynConfig, ParameterValue, params_file};
+use crate::driver::{Core, CoreFactory, model_from_urdf};
+
+/// A robot model's origin and URDF text.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ModelText {
+    pub source: String,
+    pub urdf: String,
+}
+
+/// Node name, namespace and the merged parameter values from params files and `-p`.
+pub fn startup_parameters(
+    ros_args: &RosArgs,
+    config_files: &[PathBuf],
+    extra: &[(String, ParameterValue)],
+) -> Result<(NameResolver, Vec<(String, ParameterValue)>), NodeError> {
+    let node_name = ros_args.node_name.clone().unwrap_or_else(|| "hodyn".into());
+    let namespace = ros_args.namespace.clone().unwrap_or_else(|| "/".into());
+    let resolver = NameResolver::new(&namespace, &node_name, &ros_args.remaps);
+    let fqn = resolver.node_fqn();
+    let mut values: Vec<(String, ParameterValue)> = extra.to_vec();
+    for file in config_files.iter().chain(&ros_args.params_files) {
+        values.extend(params_file::read(file, &fqn)?);
+    }
+    values.extend(ros_args.parameters.iter().cloned());
+    Ok((resolver, values))
+}
+
+/// The service wire format: the parameter, else RMW_IMPLEMENTATION.
+pub fn service_mapping(parameter: &str, rmw_implementation: Option<&str>) -> ServiceMapping {
+    match parameter {
+        "enhanced" => ServiceMapping::Enhanced,
+        "cyclone" => ServiceMapping::Cyclone,
+        _ if rmw_implementation.is_some_and(|r| r.trim() == "rmw_cyclonedds_cpp") => {
+            ServiceMapping::Cyclone
+        }
+        _ => ServiceMapping::Enhanced,
+    }
+}
+
+/// The robot model from `robot_description_file` or the `robot_description` parameter; None
+/// when neither is set (the latched topic may bring one).
+pub(super) fn startup_model_text(config: &HodynConfig) -> Result<Option<ModelText>, NodeError> {
+    if !config.robot_description_file.is_empty() {
+        let source = config.robot_description_file.clone();
+        let urdf = std::fs::read_to_string(&source).map_err(|cause| NodeError::ModelFile {
+            source_name: source.clone(),
+            cause,
+        })?;
+        Ok(Some(ModelText { source, urdf }))
+    } else if !config.robot_description.is_empty() {
+        Ok(Some(ModelText {
+            source: "parameter robot_description".into(),
+            urdf: config.robot_description.clone(),
+        }))
+    } else {
+        Ok(None)
+    }
+}
+
+/// The processing core for the configuration, on the model of `text` if any.
+pub(super) fn build_core(
+    factory: &CoreFactory,
+    config: &HodynConfig,
+    text: Option<&ModelText>,
+) -> Result<Box<dyn Core>, NodeError> {
+    let model = match text {
+        Some(text) => {
+            Some(
+                model_from_urdf(&text.urdf, config).map_err(|cause| NodeError::Model {
+                    source_name: text.source.clone(),
+                    cause,
+                })?,
+            )
+        }
+        None => None,
+    };
+    Ok(factory(config, model)?)
+}
