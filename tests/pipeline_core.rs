@@ -501,7 +501,7 @@ fn service_requests_are_bounded() {
         },
     });
     assert!(all.success, "{}", all.message);
-    assert!(!all.segments.is_empty() && all.segments.len() % 3 == 0);
+    assert!(!all.segments.is_empty() && all.segments.len().is_multiple_of(3));
     let q3 = pipeline.get_segments(&GetSegments_Request {
         joints: vec!["q3".into()],
         start: at(10),
