@@ -113,3 +113,38 @@ pub enum ChunkDamage {
     #[error("message for unknown channel {0}")]
     UnknownChannel(u16),
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::error::Error as _;
+
+    /// Each cause is in the message once and not again as a source, so a chain printer
+    /// (`a: b: c`) cannot repeat it.
+    #[test]
+    fn causes_are_told_once() {
+        let io = BagError::Io {
+            path: PathBuf::from("/x/out.mcap"),
+            cause: std::io::Error::other("disk full"),
+        };
+        let mcap = BagError::Mcap {
+            context: "/x/out.mcap: flushing".into(),
+            cause: mcap::McapError::Io(std::io::Error::other("disk full")),
+        };
+        let chunk = BagError::Corrupt {
+            source_name: "in.mcap".into(),
+            offset: 42,
+            damage: Damage::ChunkNoLongerDecodes(ChunkDamage::UnknownChannel(3)),
+        };
+        for err in [io, mcap, chunk] {
+            let text = err.to_string();
+            assert!(err.source().is_none(), "{text}");
+            let cause = if text.contains("channel") {
+                "unknown channel 3"
+            } else {
+                "disk full"
+            };
+            assert_eq!(text.matches(cause).count(), 1, "{text}");
+        }
+    }
+}

@@ -23,17 +23,15 @@ pub struct RecoverArgs {
 
 /// Runs `recover`; prints one summary line on stdout.
 pub fn run(args: &RecoverArgs) -> anyhow::Result<ExitCode> {
-    // The bag errors carry their causes in their messages: flatten so the chain printed by
-    // main does not repeat them.
-    let report = hodyn::bag::recover(&args.input, &args.output)
-        .map_err(|err| anyhow::anyhow!("{err}"))
-        .with_context(|| {
-            format!(
-                "recover {} → {}",
-                args.input.display(),
-                args.output.display()
-            )
-        })?;
+    // (BagError carries its causes in its own message and has no source: the chain printed
+    // by main says each once.)
+    let report = hodyn::bag::recover(&args.input, &args.output).with_context(|| {
+        format!(
+            "recover {} → {}",
+            args.input.display(),
+            args.output.display()
+        )
+    })?;
     println!("{report}; wrote {}", args.output.display());
     Ok(ExitCode::SUCCESS)
 }
