@@ -52,8 +52,9 @@ impl Source {
         let n = out
             .len()
             .min(usize::try_from(available).unwrap_or(usize::MAX));
-        if n > 0 {
-            out[..n].copy_from_slice(&self.read_at(offset, n)?);
+        match self {
+            Source::File { file, .. } => file.read_exact_at(&mut out[..n], offset)?,
+            Source::Memory(_) => out[..n].copy_from_slice(&self.read_at(offset, n)?),
         }
         Ok(n)
     }
