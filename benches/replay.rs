@@ -2,7 +2,7 @@
 //! side: spline-only and with full dynamics. Each iteration does what `hodyn replay` does for an
 //! in-memory recording of N samples: open the MCAP, decode every JointAccelerations, run the
 //! pipeline, write the input and every output into a new MCAP (zstd chunks) and finish it.
-//! Goals (issue 4): ≥ 300 k samples/s spline-only, ≥ 100 k samples/s with full outputs.
+//! Goals: ≥ 300 k samples/s spline-only, ≥ 150 k samples/s with full outputs (docs/benchmarks.md).
 //! `pipeline_only_*`: the same samples through the pipeline alone (decoded, no MCAP), to show
 //! where the time goes. `benches/replay_side_by_side.sh` runs this and the rosbags + scipy
 //! script on the same input and prints the ratio.
@@ -11,14 +11,15 @@ use std::hint::black_box;
 use std::io::Cursor;
 
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
-use hodyn::bag::{BagReader, BagWriter, ChannelInfo, QosProfile, ThreadedBagWriter};
+use hodyn::bag::{BagReader, BagWriter, QosProfile, ThreadedBagWriter};
 use hodyn::config::HodynConfig;
+use hodyn::driver::Driver;
+use hodyn::driver::bag_sink::BagSink;
 use hodyn::dynamics::{Model, ModelConfig};
-use hodyn::msgs::RosMessage;
 use hodyn::msgs::builtin_interfaces::msg::Time;
 use hodyn::msgs::hodyn_msgs::msg::JointAccelerations;
 use hodyn::msgs::std_msgs::msg::Header;
-use hodyn::pipeline::{Output, Pipeline};
+use hodyn::pipeline::Pipeline;
 
 const SAMPLES: usize = 20_000;
 const TOPIC: &str = "/joint_accelerations";
@@ -60,106 +61,28 @@ fn input_bag(joints: &[String]) -> Vec<u8> {
 
 /// The writer calls the replay loop makes, on either writer (the synchronous [`BagWriter`] is
 /// kept here for the side-by-side comparison with `hodyn replay`'s [`ThreadedBagWriter`]).
-trait Sink: Sized {
-    fn create() -> Self;
-    fn add_topic_raw(&mut self, channel: &ChannelInfo);
-    fn write<T: RosMessage>(&mut self, topic: &str, msg: &T, t: u64);
-    fn write_cdr(&mut self, topic: &str, cdr: &[u8], t: u64);
-    fn finish(self) -> Vec<u8>;
-}
-
-impl Sink for BagWriter<Cursor<Vec<u8>>> {
-    fn create() -> Self {
-        BagWriter::new(Cursor::new(Vec::new())).expect("writer")
-    }
-    fn add_topic_raw(&mut self, channel: &ChannelInfo) {
-        let schema = channel.schema.as_ref().expect("schema");
-        let text = std::str::from_utf8(&schema.data).expect("utf8");
-        BagWriter::add_topic_raw(self, &channel.topic, &schema.name, text, &channel.metadata)
-            .expect("input topic");
-    }
-    fn write<T: RosMessage>(&mut self, topic: &str, msg: &T, t: u64) {
-        BagWriter::write(self, topic, msg, t).expect("write output");
-    }
-    fn write_cdr(&mut self, topic: &str, cdr: &[u8], t: u64) {
-        BagWriter::write_cdr(self, topic, cdr, t).expect("input");
-    }
-    fn finish(self) -> Vec<u8> {
-        BagWriter::finish(self).expect("finish").into_inner()
-    }
-}
-
-impl Sink for ThreadedBagWriter<Cursor<Vec<u8>>> {
-    fn create() -> Self {
-        ThreadedBagWriter::new(Cursor::new(Vec::new())).expect("writer")
-    }
-    fn add_topic_raw(&mut self, channel: &ChannelInfo) {
-        let schema = channel.schema.as_ref().expect("schema");
-        let text = std::str::from_utf8(&schema.data).expect("utf8");
-        ThreadedBagWriter::add_topic_raw(
-            self,
-            &channel.topic,
-            &schema.name,
-            text,
-            &channel.metadata,
-        )
-        .expect("input topic");
-    }
-    fn write<T: RosMessage>(&mut self, topic: &str, msg: &T, t: u64) {
-        ThreadedBagWriter::write(self, topic, msg, t).expect("write output");
-    }
-    fn write_cdr(&mut self, topic: &str, cdr: &[u8], t: u64) {
-        ThreadedBagWriter::write_cdr(self, topic, cdr, t).expect("input");
-    }
-    fn finish(self) -> Vec<u8> {
-        ThreadedBagWriter::finish(self)
-            .expect("finish")
-            .into_inner()
-    }
-}
-
-fn write_output<S: Sink>(writer: &mut S, output: &Output, t: u64) {
-    let topic = output.topic();
-    match output {
-        Output::Derivatives(m) => writer.write(topic, m, t),
-        Output::Energies(m) => writer.write(topic, m, t),
-        Output::Torques(m) => writer.write(topic, m, t),
-        Output::JointState(m) => writer.write(topic, m, t),
-        Output::Segments(m) => writer.write(topic, m, t),
-        Output::Diagnostics(m) => writer.write(topic, m, t),
-    }
-}
-
-/// The replay loop of src/cli/replay.rs over bytes in memory; returns the output file.
-fn replay<S: Sink>(input: &[u8], model: Option<Model>) -> Vec<u8> {
+/// What `hodyn replay` does, through the same driver and sink.
+fn replay(input: &[u8], model: Option<Model>) -> Vec<u8> {
     let mut pipeline = Pipeline::new(&HodynConfig::default(), model).expect("pipeline");
     let reader = BagReader::from_bytes(input.to_vec(), "bench input").expect("reader");
-    let mut writer = S::create();
-    let mut outputs = Vec::new();
+    let writer = ThreadedBagWriter::new(Cursor::new(Vec::new())).expect("writer");
+    let mut sink = BagSink::new(writer);
+    let mut driver = Driver::new();
     let mut last = 0;
     let mut input_channels = Vec::new();
     for message in reader.messages() {
         let message = message.expect("message");
         let channel = &message.channel;
         if !input_channels.contains(&channel.id) {
-            writer.add_topic_raw(channel);
+            sink.writer().add_topic_like(channel).expect("input topic");
             input_channels.push(channel.id);
         }
-        writer.write_cdr(&channel.topic, &message.data, message.log_time_ns);
-        pipeline.recycle(&mut outputs);
-        let sample: JointAccelerations = message.decode().expect("decode");
-        let _ = pipeline.process(&sample, &mut outputs);
-        for output in &outputs {
-            write_output(&mut writer, output, message.log_time_ns);
-        }
+        sink.set_input_topic(&channel.topic);
+        let _ = driver.process_cdr(&mut pipeline, &message.data, message.log_time_ns, &mut sink);
         last = message.log_time_ns;
     }
-    pipeline.recycle(&mut outputs);
-    pipeline.finish(&mut outputs);
-    for output in &outputs {
-        write_output(&mut writer, output, last);
-    }
-    writer.finish()
+    driver.finish(&mut pipeline, last, &mut sink);
+    sink.finish().expect("finish").into_inner()
 }
 
 /// The pipeline alone on decoded samples (no MCAP read or write), for comparison.
@@ -186,15 +109,7 @@ fn bench(c: &mut Criterion) {
     if let Ok(path) = std::env::var("HODYN_REPLAY_BENCH_INPUT") {
         std::fs::write(&path, &input).expect("writing HODYN_REPLAY_BENCH_INPUT");
     }
-    type Sync = BagWriter<Cursor<Vec<u8>>>;
-    type Threaded = ThreadedBagWriter<Cursor<Vec<u8>>>;
-    let bytes = replay::<Threaded>(&input, None);
-    // The two writers must give the same file (also tested in tests/bag_threaded.rs).
-    assert!(
-        bytes == replay::<Sync>(&input, None),
-        "threaded and synchronous writers differ"
-    );
-    let bytes = bytes.len();
+    let bytes = replay(&input, None).len();
     eprintln!(
         "output {} bytes, {:.0} per sample",
         bytes,
@@ -203,19 +118,12 @@ fn bench(c: &mut Criterion) {
     let mut group = c.benchmark_group("replay_7_joints");
     group.throughput(Throughput::Elements(SAMPLES as u64));
     group.sample_size(10);
-    // `spline_only` / `full_dynamics`: what `hodyn replay` does (threaded writer); the `_sync`
-    // variants: the synchronous writer of sessions 1–2, for the before/after ratio in one run.
+    // `spline_only` / `full_dynamics`: what `hodyn replay` does (threaded writer).
     group.bench_function("spline_only", |b| {
-        b.iter(|| black_box(replay::<Threaded>(black_box(&input), None)))
-    });
-    group.bench_function("spline_only_sync", |b| {
-        b.iter(|| black_box(replay::<Sync>(black_box(&input), None)))
+        b.iter(|| black_box(replay(black_box(&input), None)))
     });
     group.bench_function("full_dynamics", |b| {
-        b.iter(|| black_box(replay::<Threaded>(black_box(&input), Some(model.clone()))))
-    });
-    group.bench_function("full_dynamics_sync", |b| {
-        b.iter(|| black_box(replay::<Sync>(black_box(&input), Some(model.clone()))))
+        b.iter(|| black_box(replay(black_box(&input), Some(model.clone()))))
     });
     let samples: Vec<JointAccelerations> = BagReader::from_bytes(input.clone(), "input")
         .expect("reader")

@@ -653,7 +653,9 @@ impl Pipeline {
             Spares::keep(&mut self.spares.segments, array);
             return;
         }
-        array.header = messages::header(end_ns, &self.frame_id);
+        // Overwritten, not rebuilt: a recycled array keeps its frame id's allocation.
+        array.header.stamp = crate::msgs::builtin_interfaces::msg::Time::from_nanos(end_ns);
+        array.header.frame_id.clone_from(&self.frame_id);
         out.push(Output::Segments(array));
     }
 
