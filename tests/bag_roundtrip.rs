@@ -309,7 +309,8 @@ fn topic_type_conflicts_and_wrong_decodes_are_errors() {
         text.contains("topic x") && text.contains("hodyn_msgs/msg/JointAccelerations"),
         "{text}"
     );
-    damaged.data = vec![0, 0, 0, 0, 1, 2, 3];
+    // PL_CDR_BE: an encapsulation no plain message uses (CDR_BE `00 00` is decoded).
+    damaged.data = vec![0, 2, 0, 0, 1, 2, 3];
     let text = damaged
         .decode::<JointAccelerations>()
         .unwrap_err()

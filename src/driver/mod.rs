@@ -46,8 +46,9 @@ pub trait Sink {
 #[derive(Debug, thiserror::Error)]
 pub enum SampleError {
     /// The payload could not be decoded (counted as `malformed_cdr` by the core).
+    /// (Quoted, not chained as the source: one line says it all.)
     #[error("undecodable: {0}")]
-    Malformed(#[from] CdrError),
+    Malformed(CdrError),
     #[error("{0}")]
     Rejected(Rejection),
 }

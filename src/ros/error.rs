@@ -25,10 +25,11 @@ pub enum NodeError {
         source_name: String,
         cause: ModelError,
     },
+    // The wrapped errors are quoted, not chained as sources: one line says it all.
     #[error("processing core: {0}")]
-    Core(#[from] CoreError),
+    Core(CoreError),
     #[error("recording: {0}")]
-    Recording(#[from] crate::bag::BagError),
+    Recording(crate::bag::BagError),
     #[error("creating {what}: {message}")]
     Create { what: String, message: String },
     #[error(transparent)]

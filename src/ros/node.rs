@@ -477,7 +477,7 @@ fn on_description(
 fn finish(st: &mut Processing) -> Result<RunSummary, NodeError> {
     st.finish_core();
     let recording = match st.sink.recorder.take() {
-        Some(rec) => Some(rec.finish()?),
+        Some(rec) => Some(rec.finish().map_err(NodeError::Recording)?),
         None => None,
     };
     let stages = st.stages.summary();

@@ -86,5 +86,5 @@ pub(super) fn build_core(
         }
         None => None,
     };
-    Ok(factory(config, model)?)
+    factory(config, model).map_err(NodeError::Core)
 }
