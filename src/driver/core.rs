@@ -41,6 +41,11 @@ pub trait Core: Send {
     fn diagnostic_status(&self) -> DiagnosticStatus;
     /// A new `input.max_gap` (s) while running.
     fn set_max_gap(&mut self, max_gap_s: f64) -> Result<(), CoreError>;
+    /// An earlier sample's rejection that the last `process` call resolved (a held stamp that
+    /// turned out an outlier; counted already), for the adapter's log.
+    fn take_deferred_rejection(&mut self) -> Option<Rejection> {
+        None
+    }
     /// Counts an input sample that could not be decoded.
     fn reject_malformed(&mut self, _message: &str) {}
     /// A new robot model while running, applied from the next sample on; on error (e.g. other
@@ -60,18 +65,11 @@ impl Core for Pipeline {
         input: &JointAccelerations,
         out: &mut Vec<Output>,
     ) -> Result<(), Rejection> {
-        let result = Pipeline::process(self, input, out);
-        if let Some(deferred) = self.take_deferred_rejection() {
-            // Rate-limited like the node's other rejection warnings.
-            let n = self.counters().rejected_by(deferred.reason());
-            if n <= 5 || n.is_power_of_two() {
-                tracing::warn!(
-                    "an earlier sample was rejected ({n} {} so far): {deferred}",
-                    deferred.reason()
-                );
-            }
-        }
-        result
+        Pipeline::process(self, input, out)
+    }
+
+    fn take_deferred_rejection(&mut self) -> Option<Rejection> {
+        Pipeline::take_deferred_rejection(self)
     }
 
     fn finish(&mut self, out: &mut Vec<Output>) {

@@ -36,6 +36,9 @@ pub(super) struct Processing {
     pub(super) stages: Stages,
     pub(super) received: u64,
     pub(super) rejected: u64,
+    /// Held samples later rejected as stamp outliers (counted by the core), for the log's
+    /// rate limit.
+    deferred_rejections: u64,
     said_spline_only: bool,
     input_topic_name: String,
     to_node: tokio::sync::mpsc::UnboundedSender<FromInput>,
@@ -69,6 +72,7 @@ impl Processing {
             stages: Stages::new(),
             received: 0,
             rejected: 0,
+            deferred_rejections: 0,
             said_spline_only: false,
             input_topic_name,
             to_node,
@@ -157,6 +161,7 @@ impl Processing {
         };
         std::mem::swap(self.driver.sample_mut(), sample);
         let processed = self.driver.process_decoded(core.as_mut(), &mut self.sink);
+        let deferred = core.take_deferred_rejection();
         let processed_at = self.sink.processed_at.take().unwrap_or(started);
         let published_at = self.sink.published_at.take().unwrap_or(processed_at);
         let ns = |from: Instant, to: Instant| to.saturating_duration_since(from).as_nanos() as u64;
@@ -171,6 +176,18 @@ impl Processing {
         self.stages.rings[Stages::PUBLISH].push(ns(processed_at, published_at));
         if let Err(reason) = processed {
             self.count_rejection(&reason);
+        }
+        if let Some(deferred) = deferred {
+            self.deferred_rejections += 1;
+            let n = self.deferred_rejections;
+            if n <= 5 || n.is_power_of_two() {
+                let text = format!(
+                    "{}: an earlier sample was rejected ({n} {} so far): {deferred}",
+                    self.input_topic_name,
+                    deferred.reason()
+                );
+                self.log(LogLevel::Warn, text);
+            }
         }
         Ok(())
     }
