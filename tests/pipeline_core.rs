@@ -721,7 +721,7 @@ fn smoothing_mode_smooths_noisy_samples() {
         &synthesis,
     );
     eprintln!("snap rms error / peak: smoothed {smoothed:.4}, exact {exact:.4}");
-    // Issue 2's figures for automatic λ: ≤ 15 % of peak and ≥ 3× better than interpolation.
+    // The smoothing figures for automatic λ (docs/design.md#smoothing): ≤ 15 % of peak and ≥ 3× better than interpolation.
     assert!(smoothed <= 0.15, "smoothed {smoothed}");
     assert!(
         exact >= 3.0 * smoothed,

@@ -1,7 +1,7 @@
 //! The sample bags: each input is what `hodyn synth` writes today, each replays to its expected
 //! output (`--expect`, identical), replays are byte-identical, `--expect` reports differences,
-//! and the expected outputs agree with the synthetic truth (spline error bounds of issue 2, 2TR
-//! closed forms of DESIGN.md §2).
+//! and the expected outputs agree with the synthetic truth (the spline error bounds of docs/design.md#the-leading-edge,
+//! the 2TR closed forms of docs/design.md#torques-and-their-derivatives).
 
 mod cli_support;
 
@@ -246,9 +246,9 @@ fn fanuc_rotation_derivatives_meet_the_spline_error_bounds() {
             snap_all = snap_all.max(snap_error);
         } else {
             // The ends are not lag-1 outputs. The last knot has no later sample: finish() emits
-            // it at lag 0, where issue 2 allows 2 % of peak with the not-a-knot edge. The first
+            // it at lag 0, where docs/design.md#the-leading-edge allows 2 % of peak with the not-a-knot edge. The first
             // knot's snap is fixed by the jerk-0 start condition (measured 0.38 %); the stream's
-            // own lagged() never reports it, issue 2 has no separate figure: the lag-0 bound.
+            // own lagged() never reports it and has no separate figure: the lag-0 bound.
             assert!(
                 snap_error <= 0.02 * peak(4),
                 "knot {i}: snap error {snap_error}"
@@ -260,9 +260,9 @@ fn fanuc_rotation_derivatives_meet_the_spline_error_bounds() {
         jerk_interior / jerk_peak,
         snap_all / snap_peak
     );
-    // Issue 2: snap at lag 1 within 0.3 % of peak over the whole run (the lag-1 outputs).
+    // docs/design.md#the-leading-edge: snap at lag 1 within 0.3 % of peak over the whole run (the lag-1 outputs).
     assert!(snap_all <= 3e-3 * snap_peak);
-    // Jerk: issue 2 bounds the batch fit (1e-4 of peak on [0.2, 1.5] s); at a lag the knot jerk
+    // Jerk: docs/design.md#the-leading-edge bounds the batch fit (1e-4 of peak on [0.2, 1.5] s); at a lag the knot jerk
     // b = (a_(i+1) − a_i)/h − h·(2M_i + M_(i+1))/6 adds at most h/2 · (snap error) to it.
     let h = 1.7 / 51.0;
     assert!(
@@ -273,7 +273,7 @@ fn fanuc_rotation_derivatives_meet_the_spline_error_bounds() {
     );
 }
 
-/// The 2TR closed forms of DESIGN.md §2: [Q1, Q2, Q3, Q1', Q2', Q3'] from the derivatives
+/// The 2TR closed forms (docs/design.md#torques-and-their-derivatives): [Q1, Q2, Q3, Q1', Q2', Q3'] from the derivatives
 /// x[joint][order] (orders 0..=3 used).
 fn two_tr_closed_form(x: &[[f64; 6]]) -> [f64; 6] {
     let (m1, m2, m3, a2, iz, g) = (12.0, 6.5, 3.2, 0.28, 0.045, 9.81);
@@ -393,7 +393,7 @@ fn noisy_bag_is_smoothed() {
     }
     let rms = (sum / n as f64).sqrt() / snap_peak;
     eprintln!("noisy bag (smoothing auto, lag 5): snap rms error {rms:.3} of peak on [0.2, 1.5] s");
-    // Issue 2, automatic λ: ≤ 15 % of peak (exact interpolation gives 50–95 %).
+    // docs/design.md#smoothing, automatic λ: ≤ 15 % of peak (exact interpolation gives 50–95 %).
     assert!(rms <= 0.15, "{rms}");
     // The smoothing diagnostics say so.
     let diagnostics: Vec<hodyn::msgs::diagnostic_msgs::msg::DiagnosticArray> =

@@ -1,4 +1,4 @@
-//! Issue 6 item 4: a long recording through `hodyn replay` keeps its memory flat. The input (7
+//! A long recording through `hodyn replay` keeps its memory flat. The input (7
 //! joints at 1 kHz, HODYN_REPLAY_LOAD_SAMPLES samples, default 1 000 000) is written by the test;
 //! `hodyn replay` runs on it spline-only while the test reads VmRSS from /proc/<pid>/status every
 //! 50 ms. After warm-up (the first fifth of the run) every reading must stay within ±5 MB (the

@@ -1,8 +1,8 @@
-//! `cpu_affinity` (issue #5's latency knob, as ros2_control's): the real `hodyn serve` binary
+//! `cpu_affinity` (a latency knob, as ros2_control's): the real `hodyn serve` binary
 //! with the parameter set runs every one of its threads — the tokio workers, RustDDS's event
 //! loop, the input thread — on exactly the CPU asked for, and still processes every sample; a CPU
 //! the process may not use stops it at start-up with a message that names the CPU (exit 2).
-//! Loopback only, private domain (DESIGN.md §6), bounded: ~5 s.
+//! Loopback only, private domain (docs/testing.md, the network rule), bounded: ~5 s.
 
 mod ros_support;
 

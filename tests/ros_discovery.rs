@@ -1,4 +1,4 @@
-//! Same-host discovery among many participants, loopback only, private domain (DESIGN.md §6).
+//! Same-host discovery among many participants, loopback only, private domain (docs/testing.md, the network rule).
 //!
 //! 1. `a_wait_created_before_the_match_resolves_behind_other_events`: the cause of the latency
 //!    bench's "discovery did not complete within 20 s: … not matched". ros2-client 0.12.1's

@@ -1,6 +1,6 @@
-//! `input.wait: spin` (issue #5's latency knob): the real `hodyn serve` binary with the
+//! `input.wait: spin` (a latency knob, docs/benchmarks.md#live-latency): the real `hodyn serve` binary with the
 //! parameter set processes every sample exactly like the default and its input thread really
-//! polls. Loopback only, private domain (DESIGN.md §6), bounded: ~5 s.
+//! polls. Loopback only, private domain (docs/testing.md, the network rule), bounded: ~5 s.
 //!
 //! What could fail: the parameter not reaching the input path (the thread would sleep: ~0 %
 //! of a core while idle instead of ~100 %), or the spinning path losing or mishandling samples

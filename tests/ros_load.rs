@@ -1,7 +1,7 @@
-//! Sustained load on the real `hodyn serve` binary (issues #5 and #6 item 4): 7-joint samples
-//! at 10 kHz for HODYN_LOAD_SECONDS (default 10 s, what the suite runs; the README's 60 s
+//! Sustained load on the real `hodyn serve` binary (docs/benchmarks.md#sustained-load): 7-joint samples
+//! at 10 kHz for HODYN_LOAD_SECONDS (default 10 s, what the suite runs; docs/benchmarks.md's 60 s
 //! figure is `HODYN_LOAD_SECONDS=60`), reliable QoS, recording on, every participant on
-//! loopback in a private domain (DESIGN.md §6). Asserts:
+//! loopback in a private domain (docs/testing.md, the network rule). Asserts:
 //! - nothing lost: samples sent by the publisher = received by the node = recorded on the
 //!   input topic of the MCAP, every sample's estimated_joint_states recorded, nothing dropped
 //!   by the recorder, no publish failure;

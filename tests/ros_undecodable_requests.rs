@@ -3,7 +3,7 @@
 //! warned about — `undecodable_requests` in /diagnostics and the closing summary — and the node
 //! keeps serving: a valid `~/evaluate` request right after is answered. Before, such requests
 //! were dropped without a trace. The real `hodyn serve`, loopback only, private domain
-//! (DESIGN.md §6), bounded: ~3 s.
+//! (docs/testing.md, the network rule), bounded: ~3 s.
 
 mod ros_support;
 

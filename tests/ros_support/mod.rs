@@ -1,5 +1,5 @@
 //! Shared by the live-node tests (tests/ros_*.rs) and the latency bench
-//! (benches/latency.rs): ros2-client peers on loopback only in a private domain (DESIGN.md §6),
+//! (benches/latency.rs): ros2-client peers on loopback only in a private domain (docs/testing.md, the network rule),
 //! the real `hodyn serve` binary as a child process, paced publishing and /proc readings.
 #![allow(dead_code)]
 
@@ -25,7 +25,7 @@ pub const URDF: &str = concat!(
     "/tests/fixtures/dynamics/arm7.urdf"
 );
 
-/// A private domain for this process (DESIGN.md §6), loopback only.
+/// A private domain for this process (docs/testing.md, the network rule), loopback only.
 pub fn loopback_env(base: u16) -> DdsEnvironment {
     DdsEnvironment {
         domain_id: base + (std::process::id() % 30) as u16,
