@@ -117,6 +117,7 @@ pub fn run(args: &PlotArgs) -> anyhow::Result<ExitCode> {
             expect: None,
             tol: 0.0,
             dump_json: None,
+            compression: hodyn::bag::Compression::DEFAULT,
         };
         replay::run(&replay_args)?;
         recording = read_recording(&plotted)?;
