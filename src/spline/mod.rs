@@ -13,6 +13,7 @@ pub mod batch;
 pub mod boundary;
 pub mod cubic;
 pub mod error;
+pub mod position;
 pub mod segment;
 pub mod smoothed_stream;
 pub mod smoothing;
