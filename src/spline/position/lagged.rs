@@ -40,6 +40,8 @@ pub struct LaggedJoint {
     /// Mean and covariance of the newest state (also stored in its slot).
     newest_mean: Vector3<f64>,
     newest_cov: Matrix3<f64>,
+    /// Whether the CPU has AVX (detected once): the sweep then runs four lanes wide.
+    avx: bool,
 }
 
 /// The newest state after a sample, computed before anything is stored.
@@ -61,6 +63,7 @@ impl LaggedJoint {
             rows: std::array::from_fn(|_| vec![0.0; 4 * capacity]),
             newest_mean: Vector3::zeros(),
             newest_cov: Matrix3::zeros(),
+            avx: has_avx(),
         }
     }
 
@@ -152,10 +155,12 @@ impl LaggedJoint {
             let (c0, rest) = row.split_at_mut(n);
             let (c1, rest) = rest.split_at_mut(n);
             let (c2, m) = rest.split_at_mut(n);
-            match (p.measured, p.first) {
-                (1, 0) => sweep::<0, 3>(p.h, &p.gains, c0, c1, c2, m),
-                (1, _) => sweep::<1, 3>(p.h, &p.gains, c0, c1, c2, m),
-                _ => sweep::<0, 1>(p.h, &p.gains, c0, c1, c2, m),
+            let kind = (p.measured, p.first);
+            if self.avx {
+                // SAFETY: `avx` is set only when the running CPU reports AVX.
+                unsafe { sweep_avx(kind, p.h, &p.gains, c0, c1, c2, m) }
+            } else {
+                sweep_any(kind, p.h, &p.gains, c0, c1, c2, m)
             }
         }
         let mean = [p.mean[0], p.mean[1], p.mean[2]];
@@ -163,6 +168,71 @@ impl LaggedJoint {
         self.newest_mean = p.mean;
         self.newest_cov = p.cov;
     }
+}
+
+#[cfg(target_arch = "x86_64")]
+fn has_avx() -> bool {
+    std::arch::is_x86_feature_detected!("avx")
+}
+
+#[cfg(not(target_arch = "x86_64"))]
+fn has_avx() -> bool {
+    false
+}
+
+type Row<'a> = &'a mut [f64];
+
+/// The sweep for one measurement kind (count, first component), baseline instructions.
+fn sweep_any(
+    kind: (usize, usize),
+    h: f64,
+    gains: &[ScalarGain; 2],
+    c0: Row,
+    c1: Row,
+    c2: Row,
+    m: Row,
+) {
+    match kind {
+        (1, 0) => sweep::<0, 3>(h, gains, c0, c1, c2, m),
+        (1, _) => sweep::<1, 3>(h, gains, c0, c1, c2, m),
+        _ => sweep::<0, 1>(h, gains, c0, c1, c2, m),
+    }
+}
+
+/// The same sweep compiled for AVX. Separate multiplies and adds (no FMA): the results are
+/// bit-identical to [`sweep_any`], so live and replay agree whatever the CPU.
+///
+/// # Safety
+/// The CPU must support AVX.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx")]
+unsafe fn sweep_avx(
+    kind: (usize, usize),
+    h: f64,
+    gains: &[ScalarGain; 2],
+    c0: Row,
+    c1: Row,
+    c2: Row,
+    m: Row,
+) {
+    match kind {
+        (1, 0) => sweep::<0, 3>(h, gains, c0, c1, c2, m),
+        (1, _) => sweep::<1, 3>(h, gains, c0, c1, c2, m),
+        _ => sweep::<0, 1>(h, gains, c0, c1, c2, m),
+    }
+}
+
+#[cfg(not(target_arch = "x86_64"))]
+unsafe fn sweep_avx(
+    kind: (usize, usize),
+    h: f64,
+    gains: &[ScalarGain; 2],
+    c0: Row,
+    c1: Row,
+    c2: Row,
+    m: Row,
+) {
+    sweep_any(kind, h, gains, c0, c1, c2, m)
 }
 
 /// One row of every slot: D = C Fᵀ, then the scalar update(s) on component FIRST (and SECOND
