@@ -206,7 +206,7 @@ impl PositionEstimator {
         self.emitted_now = 0;
         if self.knots >= self.block_knots {
             let newest = self.knots - 1;
-            while newest >= self.config.lag_samples + self.emitted_to + 1 {
+            while newest > self.config.lag_samples + self.emitted_to {
                 self.emit(self.emitted_to + 1);
             }
         }

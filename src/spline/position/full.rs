@@ -113,8 +113,8 @@ pub fn smooth_joint(
         let correction = smoothed[m - 1] - filtered_mean[m - 1];
         let cholesky = Cholesky::new(filtered_cov[m - 1]).ok_or(singular)?;
         let weighted = cholesky.solve(&correction);
-        for j in 0..m - 1 {
-            smoothed[j] = vector(&posterior.means[j]) + posterior.cross[j] * weighted;
+        for (j, x) in smoothed.iter_mut().enumerate().take(m - 1) {
+            *x = vector(&posterior.means[j]) + posterior.cross[j] * weighted;
         }
     }
     Ok(smoothed.iter().map(state).collect())

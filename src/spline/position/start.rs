@@ -148,7 +148,8 @@ pub fn solve_block(
     let qr = a.qr();
     let r = qr.r();
     let largest = r.diagonal().abs().max();
-    if r.diagonal().iter().any(|d| !(d.abs() > 1e-13 * largest)) {
+    let well_determined = |d: &f64| d.abs() > 1e-13 * largest;
+    if !r.diagonal().iter().all(well_determined) {
         return None;
     }
     let qtb = qr.q().transpose() * b;
