@@ -272,3 +272,51 @@ fn sweep<const FIRST: usize, const SECOND: usize>(
         m[j] = mean;
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The AVX build of the sweep gives the same bits as the baseline one.
+    #[test]
+    fn avx_sweep_is_bit_identical() {
+        if !has_avx() {
+            return;
+        }
+        let n = 37;
+        let start: Vec<f64> = (0..4 * n)
+            .map(|i| ((i * 7919) % 1000) as f64 / 333.0 - 1.4)
+            .collect();
+        let gains = [
+            ScalarGain {
+                row: [0.3, -1.7e3, 2.5e6],
+                innovation: 1.1e-2,
+            },
+            ScalarGain {
+                row: [-2.0e-4, 0.9, 4.0e2],
+                innovation: -3.3,
+            },
+        ];
+        for kind in [(1, 0), (1, 1), (2, 0)] {
+            let run = |avx: bool| {
+                let mut v = start.clone();
+                let (c0, rest) = v.split_at_mut(n);
+                let (c1, rest) = rest.split_at_mut(n);
+                let (c2, m) = rest.split_at_mut(n);
+                if avx {
+                    // SAFETY: AVX is present (checked above).
+                    unsafe { sweep_avx(kind, 1.3e-3, &gains, c0, c1, c2, m) }
+                } else {
+                    sweep_any(kind, 1.3e-3, &gains, c0, c1, c2, m)
+                }
+                v
+            };
+            let (a, b) = (run(false), run(true));
+            assert!(
+                a.iter().zip(&b).all(|(x, y)| x.to_bits() == y.to_bits()),
+                "{kind:?}"
+            );
+            assert_ne!(a, start, "the sweep changed the slots");
+        }
+    }
+}

@@ -158,10 +158,16 @@ mod tests {
 
     #[test]
     fn closed_form_inverse_is_the_inverse() {
-        for h in [1e-3, 0.02, 0.7] {
-            let product = process_noise(h, 3.0) * process_noise_inverse(h, 3.0);
-            let error = (product - Matrix3::identity()).abs().max();
-            assert!(error < 1e-9, "h = {h}: Q Q⁻¹ − I = {error:e}");
+        for h in [1e-3f64, 0.02, 0.7] {
+            // Q is ill-conditioned for small h (entries h⁵ … h); D Q D with
+            // D = diag(h^-5/2, h^-3/2, h^-1/2) is the same matrix for every h, so the check is
+            // made on the scaled pair, where rounding stays near machine precision.
+            let d = Matrix3::from_diagonal(&Vector3::new(h.powf(-2.5), h.powf(-1.5), h.powf(-0.5)));
+            let d_inv = d.try_inverse().unwrap();
+            let scaled = d * process_noise(h, 3.0) * d;
+            let scaled_inverse = d_inv * process_noise_inverse(h, 3.0) * d_inv;
+            let error = (scaled * scaled_inverse - Matrix3::identity()).abs().max();
+            assert!(error < 1e-12, "h = {h}: Q Q⁻¹ − I = {error:e}");
         }
     }
 
