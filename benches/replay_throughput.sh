@@ -1,0 +1,80 @@
+#!/usr/bin/env bash
+# Whole-process replay throughput (docs/benchmarks.md "Replay throughput"), side by side in one run:
+#   1. the input: SAMPLES (default 200 000) JointAccelerations of 7 joints at 1 kHz, written by the
+#      Python mcap-ros2-support writer (benches/write_input_bag.py), as a user's own tooling would;
+#   2. `hodyn replay` of it, RUNS times (default 5) each, spline-only and with the arm7 model (full
+#      dynamics), timed with /usr/bin/time (wall clock of the whole process: start, read, pipeline,
+#      zstd MCAP write, exit); the median per case;
+#   3. the same job written with rosbags + scipy (benches/replay_rosbags_scipy.py) on the first
+#      PYTHON_SAMPLES (default 20 000) samples of the same bag (its own in-process rate: imports and
+#      start-up excluded, which favours it);
+#   4. the ratios.
+# COMPARE=/path/to/other/hodyn adds that binary's runs, interleaved with ours, for before/after
+# figures of one run. REPLAY_ARGS adds options to every `hodyn replay`. Python: tests/interop/.venv
+# (made by tests/interop/setup.sh if missing).
+set -euo pipefail
+repo="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
+cd "$repo"
+samples="${SAMPLES:-200000}"
+runs="${RUNS:-5}"
+python_samples="${PYTHON_SAMPLES:-20000}"
+venv="$repo/tests/interop/.venv"
+[ -x "$venv/bin/python" ] || tests/interop/setup.sh
+cargo build --release --locked --quiet
+hodyn="$repo/target/release/hodyn"
+
+work="$(mktemp -d)"
+trap 'rm -rf "$work"' EXIT
+input="$work/input.mcap"
+"$venv/bin/python" benches/write_input_bag.py "$input" --samples "$samples" >/dev/null
+cat >"$work/spline-only.yaml" <<'EOF'
+/**:
+  ros__parameters:
+    joints: [j1, j2, j3, j4, j5, j6, j7]
+EOF
+cat >"$work/full-dynamics.yaml" <<EOF
+/**:
+  ros__parameters:
+    robot_description_file: $repo/tests/fixtures/dynamics/arm7.urdf
+    gravity: [0.0, 0.0, -9.81]
+EOF
+
+# Elapsed seconds of one whole `hodyn replay` process.
+time_replay() {
+    local binary="$1" config="$2"
+    # shellcheck disable=SC2086
+    /usr/bin/time -f "%e" -o "$work/time.txt" \
+        "$binary" replay "$input" --config "$config" --out "$work/out.mcap" ${REPLAY_ARGS:-} \
+        >/dev/null 2>"$work/stderr.txt" || { cat "$work/stderr.txt" >&2; exit 1; }
+    tail -n 1 "$work/time.txt"
+}
+median() { sort -g | awk '{ v[NR] = $1 } END { print (NR % 2) ? v[(NR + 1) / 2] : (v[NR / 2] + v[NR / 2 + 1]) / 2 }'; }
+
+binaries=("$hodyn")
+[ -n "${COMPARE:-}" ] && binaries+=("$COMPARE")
+declare -A times
+for case in spline-only full-dynamics; do
+    for ((run = 0; run < runs; run++)); do
+        for binary in "${binaries[@]}"; do
+            times["$case|$binary"]+="$(time_replay "$binary" "$work/$case.yaml") "
+        done
+    done
+done
+out_bytes="$(stat -c %s "$work/out.mcap")"
+
+python_line="$("$venv/bin/python" benches/replay_rosbags_scipy.py "$input" "$work/python-out" --limit "$python_samples")"
+python_rate="$(sed -E 's/.*= ([0-9.]+) samples\/s.*/\1/' <<<"$python_line")"
+
+echo "input: $samples samples x 7 joints (mcap-ros2-support writer), $(stat -c %s "$input") B"
+echo "machine: $(nproc) CPUs, $(grep -m1 'model name' /proc/cpuinfo | cut -d: -f2 | sed 's/^ //'), load average $(cut -d' ' -f1-3 /proc/loadavg)"
+echo "$python_line"
+for case in spline-only full-dynamics; do
+    for binary in "${binaries[@]}"; do
+        label="hodyn"; [ "$binary" != "$hodyn" ] && label="compare"
+        # shellcheck disable=SC2086
+        med="$(printf '%s\n' ${times["$case|$binary"]} | median)"
+        awk -v c="$case" -v l="$label" -v s="$samples" -v m="$med" -v p="$python_rate" -v all="${times["$case|$binary"]}" \
+            'BEGIN { r = s / m; printf "%-14s %-8s median %6.3f s = %8.0f samples/s  (%.0fx rosbags+scipy)  runs: %s\n", c, l, m, r, r / p, all }'
+    done
+done
+echo "last output (full dynamics): $out_bytes B"
