@@ -85,19 +85,21 @@ impl SpanWindow {
 
     /// The `index`-th span from the oldest.
     pub fn get(&self, index: usize) -> Option<Span<'_>> {
-        if index >= self.len {
-            return None;
-        }
-        let slot = (self.head + index) % self.capacity;
-        Some(Span {
-            start_ns: self.start_ns[slot],
-            duration_ns: self.duration_ns[slot],
-            coefficients: &self.coefficients[slot * self.joints..(slot + 1) * self.joints],
-        })
+        (index < self.len).then(|| self.span_at(index))
     }
 
     /// The spans from the oldest.
     pub fn iter(&self) -> impl DoubleEndedIterator<Item = Span<'_>> + ExactSizeIterator {
-        (0..self.len).map(|i| self.get(i).expect("index below len"))
+        (0..self.len).map(|i| self.span_at(i))
+    }
+
+    /// The `index`-th span from the oldest; `index` < `len`.
+    fn span_at(&self, index: usize) -> Span<'_> {
+        let slot = (self.head + index) % self.capacity;
+        Span {
+            start_ns: self.start_ns[slot],
+            duration_ns: self.duration_ns[slot],
+            coefficients: &self.coefficients[slot * self.joints..(slot + 1) * self.joints],
+        }
     }
 }
