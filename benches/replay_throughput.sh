@@ -9,9 +9,10 @@
 #      PYTHON_SAMPLES (default 20 000) samples of the same bag (its own in-process rate: imports and
 #      start-up excluded, which favours it);
 #   4. the ratios.
-# COMPARE=/path/to/other/hodyn adds that binary's runs, interleaved with ours, for before/after
-# figures of one run. REPLAY_ARGS adds options to every `hodyn replay`. Python: tests/interop/.venv
-# (made by tests/interop/setup.sh if missing).
+# COMPRESSIONS (default "zstd lz4 none") lists the output chunk compressions to time, each run
+# interleaved with the others so all see the same load. COMPARE=/path/to/other/hodyn adds that
+# binary's runs (default compression), for before/after figures of one run. Python:
+# tests/interop/.venv (made by tests/interop/setup.sh if missing).
 set -euo pipefail
 repo="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 cd "$repo"
@@ -39,28 +40,36 @@ cat >"$work/full-dynamics.yaml" <<EOF
     gravity: [0.0, 0.0, -9.81]
 EOF
 
-# Elapsed seconds of one whole `hodyn replay` process.
+# Elapsed seconds of one whole `hodyn replay` process; its output size goes to $work/size-<label>.
 time_replay() {
-    local binary="$1" config="$2"
-    # shellcheck disable=SC2086
+    local binary="$1" config="$2" label="$3"
+    shift 3
     /usr/bin/time -f "%e" -o "$work/time.txt" \
-        "$binary" replay "$input" --config "$config" --out "$work/out.mcap" ${REPLAY_ARGS:-} \
+        "$binary" replay "$input" --config "$config" --out "$work/out.mcap" "$@" \
         >/dev/null 2>"$work/stderr.txt" || { cat "$work/stderr.txt" >&2; exit 1; }
+    stat -c %s "$work/out.mcap" >"$work/size-$label"
     tail -n 1 "$work/time.txt"
 }
 median() { sort -g | awk '{ v[NR] = $1 } END { print (NR % 2) ? v[(NR + 1) / 2] : (v[NR / 2] + v[NR / 2 + 1]) / 2 }'; }
 
-binaries=("$hodyn")
-[ -n "${COMPARE:-}" ] && binaries+=("$COMPARE")
+compressions=(${COMPRESSIONS:-zstd lz4 none})
+variants=()
+for c in "${compressions[@]}"; do variants+=("hodyn --compression $c"); done
+[ -n "${COMPARE:-}" ] && variants+=("compare")
 declare -A times
 for case in spline-only full-dynamics; do
     for ((run = 0; run < runs; run++)); do
-        for binary in "${binaries[@]}"; do
-            times["$case|$binary"]+="$(time_replay "$binary" "$work/$case.yaml") "
+        for variant in "${variants[@]}"; do
+            label="$case-${variant// /_}"
+            if [ "$variant" = compare ]; then
+                t="$(time_replay "$COMPARE" "$work/$case.yaml" "$label")"
+            else
+                t="$(time_replay "$hodyn" "$work/$case.yaml" "$label" --compression "${variant##* }")"
+            fi
+            times["$case|$variant"]+="$t "
         done
     done
 done
-out_bytes="$(stat -c %s "$work/out.mcap")"
 
 python_line="$("$venv/bin/python" benches/replay_rosbags_scipy.py "$input" "$work/python-out" --limit "$python_samples")"
 python_rate="$(sed -E 's/.*= ([0-9.]+) samples\/s.*/\1/' <<<"$python_line")"
@@ -69,12 +78,12 @@ echo "input: $samples samples x 7 joints (mcap-ros2-support writer), $(stat -c %
 echo "machine: $(nproc) CPUs, $(grep -m1 'model name' /proc/cpuinfo | cut -d: -f2 | sed 's/^ //'), load average $(cut -d' ' -f1-3 /proc/loadavg)"
 echo "$python_line"
 for case in spline-only full-dynamics; do
-    for binary in "${binaries[@]}"; do
-        label="hodyn"; [ "$binary" != "$hodyn" ] && label="compare"
+    for variant in "${variants[@]}"; do
+        label="$case-${variant// /_}"
         # shellcheck disable=SC2086
-        med="$(printf '%s\n' ${times["$case|$binary"]} | median)"
-        awk -v c="$case" -v l="$label" -v s="$samples" -v m="$med" -v p="$python_rate" -v all="${times["$case|$binary"]}" \
-            'BEGIN { r = s / m; printf "%-14s %-8s median %6.3f s = %8.0f samples/s  (%.0fx rosbags+scipy)  runs: %s\n", c, l, m, r, r / p, all }'
+        med="$(printf '%s\n' ${times["$case|$variant"]} | median)"
+        awk -v c="$case" -v l="$variant" -v s="$samples" -v m="$med" -v p="$python_rate" \
+            -v bytes="$(cat "$work/size-$label")" -v all="${times["$case|$variant"]}" \
+            'BEGIN { r = s / m; printf "%-14s %-26s median %6.3f s = %7.0f samples/s  %5.0fx rosbags+scipy  out %4.0f B/sample  runs: %s\n", c, l, m, r, r / p, bytes / s, all }'
     done
 done
-echo "last output (full dynamics): $out_bytes B"
