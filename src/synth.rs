@@ -221,6 +221,112 @@ fn braking_velocity_coefficients(v0: f64, a0: f64, j0: f64) -> [f64; 6] {
     [c0, c1, c2, c3, c4, c5]
 }
 
+/// How [`Scenario::joint_states`] samples a motion as an encoder would.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct EncoderOptions {
+    /// Sample rate, Hz.
+    pub rate_hz: f64,
+    /// Encoder resolution: positions are rounded to multiples of 2π / 2^bits (rad, or m for
+    /// prismatic joints: the same step).
+    pub resolution_bits: u32,
+    /// σ of a velocity channel (rad/s or m/s, Gaussian, fixed seed); `None`: no velocities.
+    pub velocity_noise: Option<f64>,
+    /// Stamp jitter: each stamp moves uniformly by up to ± this fraction of the period (fixed
+    /// seed), as a driver's timestamps do.
+    pub jitter: f64,
+}
+
+impl Default for EncoderOptions {
+    fn default() -> Self {
+        Self {
+            rate_hz: 1000.0,
+            resolution_bits: 20,
+            velocity_noise: None,
+            jitter: 0.0,
+        }
+    }
+}
+
+/// One synthetic `sensor_msgs/JointState` sample: stamp, quantised positions, velocities
+/// (empty without a velocity channel).
+#[derive(Clone, Debug, PartialEq)]
+pub struct EncoderSample {
+    pub stamp_ns: i64,
+    pub position: Vec<f64>,
+    pub velocity: Vec<f64>,
+}
+
+/// Seed of the velocity noise and the stamp jitter of [`Scenario::joint_states`].
+pub const ENCODER_SEED: u64 = 20261220;
+
+/// The quantisation step of a `bits`-bit revolute encoder, rad.
+pub fn encoder_step(bits: u32) -> f64 {
+    std::f64::consts::TAU / 2f64.powi(bits as i32)
+}
+
+impl Scenario {
+    /// Duration of the motion, s.
+    pub fn duration_s(self) -> f64 {
+        let (period_s, intervals) = self.grid();
+        period_s * intervals as f64
+    }
+
+    /// The motion as an encoder reports it (the `noisy` scenario's acceleration noise does not
+    /// apply: the encoder's quantisation is the noise). `None` if the options are unusable
+    /// (rate not positive and finite, jitter outside [0, 0.5), bits outside 1 ..= 48, velocity
+    /// noise negative or not finite).
+    pub fn joint_states(self, options: &EncoderOptions) -> Option<Vec<EncoderSample>> {
+        let usable = options.rate_hz.is_finite()
+            && options.rate_hz > 0.0
+            && (0.0..0.5).contains(&options.jitter)
+            && (1..=48).contains(&options.resolution_bits)
+            && options
+                .velocity_noise
+                .is_none_or(|s| s.is_finite() && s >= 0.0);
+        if !usable {
+            return None;
+        }
+        let mut rng = ChaCha8Rng::seed_from_u64(ENCODER_SEED);
+        let velocity_noise = match options.velocity_noise {
+            Some(sigma) => Some(Normal::new(0.0, sigma).ok()?),
+            None => None,
+        };
+        let jitter = rand_distr::Uniform::new_inclusive(-options.jitter, options.jitter).ok()?;
+        let period_s = 1.0 / options.rate_hz;
+        let step = encoder_step(options.resolution_bits);
+        let count = (self.duration_s() * options.rate_hz).round() as usize;
+        let samples = (0..=count)
+            .map(|i| {
+                // The first and last stamps stay on the grid (the motion's ends).
+                let shift = if i == 0 || i == count {
+                    0.0
+                } else {
+                    jitter.sample(&mut rng)
+                };
+                let t_s = (i as f64 + shift) * period_s;
+                let motion = self.motion(t_s);
+                let position = motion
+                    .iter()
+                    .map(|d| (d[0] / step).round() * step)
+                    .collect();
+                let velocity = match &velocity_noise {
+                    Some(normal) => motion
+                        .iter()
+                        .map(|d| d[1] + normal.sample(&mut rng))
+                        .collect(),
+                    None => Vec::new(),
+                };
+                EncoderSample {
+                    stamp_ns: START_STAMP_NS + (t_s * 1e9).round() as i64,
+                    position,
+                    velocity,
+                }
+            })
+            .collect();
+        Some(samples)
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -297,5 +403,41 @@ mod tests {
             "noise rms {rms} vs σ {sigma}"
         );
         assert_eq!(Scenario::TwoTr.generate().samples[0].acceleration.len(), 3);
+    }
+
+    #[test]
+    fn encoder_samples_are_quantised_and_jittered() {
+        let options = EncoderOptions {
+            jitter: 0.2,
+            velocity_noise: Some(1e-3),
+            ..EncoderOptions::default()
+        };
+        let samples = Scenario::TwoTr.joint_states(&options).unwrap();
+        assert_eq!(samples.len(), 2001);
+        assert_eq!(samples, Scenario::TwoTr.joint_states(&options).unwrap());
+        let step = encoder_step(20);
+        let period_ns = 1_000_000.0;
+        let mut shifted = 0;
+        for (i, s) in samples.iter().enumerate() {
+            for &q in &s.position {
+                assert!(((q / step) - (q / step).round()).abs() < 1e-6, "{q}");
+            }
+            assert_eq!(s.velocity.len(), 3);
+            let offset = (s.stamp_ns - START_STAMP_NS) as f64 - i as f64 * period_ns;
+            assert!(offset.abs() <= 0.2 * period_ns + 1.0, "{i}: {offset}");
+            shifted += usize::from(offset.abs() > 1.0);
+        }
+        assert!(shifted > 1900, "{shifted} stamps jittered");
+        let exact = Scenario::TwoTr.motion(2.0);
+        let last = samples.last().unwrap();
+        assert!((last.position[2] - exact[2][0]).abs() <= step / 2.0);
+        assert!(
+            Scenario::TwoTr
+                .joint_states(&EncoderOptions {
+                    jitter: 0.5,
+                    ..EncoderOptions::default()
+                })
+                .is_none()
+        );
     }
 }

@@ -14,7 +14,7 @@ use ros_support::wait_matched;
 use futures::StreamExt;
 use hodyn::bag::BagReader;
 use hodyn::config::HodynConfig;
-use hodyn::driver::{Core, CoreError};
+use hodyn::driver::{Core, CoreError, Input};
 use hodyn::dynamics::Model;
 use hodyn::msgs::builtin_interfaces::msg::Time;
 use hodyn::msgs::diagnostic_msgs::msg::{DiagnosticArray, DiagnosticStatus};
@@ -41,11 +41,13 @@ struct StandIn {
 }
 
 impl Core for StandIn {
-    fn process(
-        &mut self,
-        input: &JointAccelerations,
-        out: &mut Vec<Published>,
-    ) -> Result<(), Rejection> {
+    fn process(&mut self, input: Input<'_>, out: &mut Vec<Published>) -> Result<(), Rejection> {
+        let Input::Accelerations(input) = input else {
+            return Err(Rejection::WrongInputType {
+                expected: "hodyn_msgs/msg/JointAccelerations",
+                found: "sensor_msgs/msg/JointState",
+            });
+        };
         if let Some((joint, value)) = input
             .name
             .iter()

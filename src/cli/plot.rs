@@ -114,6 +114,7 @@ pub fn run(args: &PlotArgs) -> anyhow::Result<ExitCode> {
             out: plotted.clone(),
             config: args.config.clone(),
             input_topic: None,
+            input_type: None,
             expect: None,
             tol: 0.0,
             dump_json: None,

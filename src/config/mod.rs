@@ -5,10 +5,12 @@
 //! README's parameter reference, so a name exists in exactly one place.
 
 pub mod params_file;
+pub mod position;
 mod table;
 #[cfg(test)]
 mod tests;
 
+pub use position::{PositionLag, PositionNoise, PositionSettings, UseVelocity};
 pub use table::{PARAMETERS, ParameterSpec, ParameterValue, spec};
 
 use crate::spline::smoothing::Smoothing;
@@ -45,6 +47,43 @@ pub enum InputQos {
     Reliable,
 }
 
+/// The input message type (`input.type`): accelerations fitted by the acceleration spline, or
+/// encoder positions (and velocities) fitted by the position estimator.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum InputType {
+    /// `hodyn_msgs/msg/JointAccelerations`.
+    JointAccelerations,
+    /// `sensor_msgs/msg/JointState` (position, optionally velocity).
+    JointStates,
+}
+
+impl InputType {
+    /// The spelling of `input.type`.
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::JointAccelerations => "joint_accelerations",
+            Self::JointStates => "joint_states",
+        }
+    }
+
+    /// The ROS message type name (`package/msg/Type`).
+    pub fn message_type(self) -> &'static str {
+        match self {
+            Self::JointAccelerations => "hodyn_msgs/msg/JointAccelerations",
+            Self::JointStates => "sensor_msgs/msg/JointState",
+        }
+    }
+
+    /// The input topic when `input.topic` is empty: relative to the node's namespace for the
+    /// node's own message, the absolute `/joint_states` that robot drivers publish.
+    pub fn default_topic(self) -> &'static str {
+        match self {
+            Self::JointAccelerations => "joint_accelerations",
+            Self::JointStates => "/joint_states",
+        }
+    }
+}
+
 /// How the live node's input thread waits for the next sample (`input.wait`).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum InputWait {
@@ -71,6 +110,10 @@ pub struct HodynConfig {
     pub spline_smoothing: String,
     pub initial_position: Vec<f64>,
     pub initial_velocity: Vec<f64>,
+    /// `input.type`: which message the node subscribes to and replay reads.
+    pub input_type: InputType,
+    /// `input.topic` as given (empty: by type, see [`HodynConfig::input_topic`]).
+    pub input_topic: String,
     pub input_qos: InputQos,
     pub input_wait: InputWait,
     pub input_max_gap_s: f64,
@@ -78,6 +121,8 @@ pub struct HodynConfig {
     pub input_max_abs_acceleration: f64,
     pub output_rate_hz: f64,
     pub record_path: String,
+    /// The position estimator's settings (`input.type: joint_states`).
+    pub position: PositionSettings,
 }
 
 /// A parameter that is unknown, has the wrong type or an invalid value; names it.
@@ -155,6 +200,13 @@ impl HodynConfig {
                 ("reliable", InputQos::Reliable),
             ],
         )?;
+        let input_type = v.choice(
+            "input.type",
+            &[
+                ("joint_accelerations", InputType::JointAccelerations),
+                ("joint_states", InputType::JointStates),
+            ],
+        )?;
         let input_wait = v.choice(
             "input.wait",
             &[("block", InputWait::Block), ("spin", InputWait::Spin)],
@@ -189,6 +241,7 @@ impl HodynConfig {
             spline_smoothing: smoothing,
             initial_position,
             initial_velocity,
+            input_type,
             input_qos,
             input_wait,
             input_max_gap_s: positive("input.max_gap", v.double("input.max_gap")?)?,
@@ -198,7 +251,18 @@ impl HodynConfig {
             )?,
             output_rate_hz,
             record_path: v.string("record.path")?,
+            input_topic: v.string("input.topic")?,
+            position: PositionSettings::read(&v)?,
         })
+    }
+
+    /// The input topic: `input.topic`, or the input type's default.
+    pub fn input_topic(&self) -> &str {
+        if self.input_topic.is_empty() {
+            self.input_type.default_topic()
+        } else {
+            &self.input_topic
+        }
     }
 }
 

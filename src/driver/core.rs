@@ -9,7 +9,22 @@ use crate::msgs::hodyn_msgs::srv::{
     Evaluate_Request, Evaluate_Response, GetSegments_Request, GetSegments_Response, Reset_Request,
     Reset_Response,
 };
-use crate::pipeline::{Output, Pipeline, PipelineError, Rejection};
+use crate::msgs::sensor_msgs::msg::JointState;
+use crate::pipeline::{Notice, Output, Pipeline, PipelineError, Rejection};
+
+/// One decoded input sample as the core gets it: the message of the configured `input.type`.
+#[derive(Clone, Copy, Debug)]
+pub enum Input<'a> {
+    /// `hodyn_msgs/msg/JointAccelerations`.
+    Accelerations(&'a JointAccelerations),
+    /// `sensor_msgs/msg/JointState`, with the time it was received or logged (ns since the
+    /// epoch; `None` when unknown), used for a zero `header.stamp` only when
+    /// `input.stamp_fallback` allows it.
+    JointState {
+        message: &'a JointState,
+        receive_time_ns: Option<u64>,
+    },
+}
 
 /// Why a core refused a request to change it while running.
 #[derive(Debug, thiserror::Error)]
@@ -23,11 +38,7 @@ pub enum CoreError {
 /// The processing core: samples in, outputs out, and the services the node offers on it.
 pub trait Core: Send {
     /// Processes one sample; on rejection returns the reason (the core counts it).
-    fn process(
-        &mut self,
-        input: &JointAccelerations,
-        out: &mut Vec<Output>,
-    ) -> Result<(), Rejection>;
+    fn process(&mut self, input: Input<'_>, out: &mut Vec<Output>) -> Result<(), Rejection>;
     /// Emits what is still pending at the end of the input.
     fn finish(&mut self, out: &mut Vec<Output>);
     /// Empties `out` after its outputs were encoded; a core may keep the messages for reuse.
@@ -46,6 +57,11 @@ pub trait Core: Send {
     fn take_deferred_rejection(&mut self) -> Option<Rejection> {
         None
     }
+    /// A one-time notice the last `process` call raised (e.g. joints of the input that are not
+    /// tracked and ignored), for the adapter's log; counted by the core already.
+    fn take_notice(&mut self) -> Option<Notice> {
+        None
+    }
     /// Counts an input sample that could not be decoded.
     fn reject_malformed(&mut self, _message: &str) {}
     /// A new robot model while running, applied from the next sample on; on error (e.g. other
@@ -60,12 +76,18 @@ pub type CoreFactory =
     Box<dyn Fn(&HodynConfig, Option<Model>) -> Result<Box<dyn Core>, CoreError> + Send + Sync>;
 
 impl Core for Pipeline {
-    fn process(
-        &mut self,
-        input: &JointAccelerations,
-        out: &mut Vec<Output>,
-    ) -> Result<(), Rejection> {
-        Pipeline::process(self, input, out)
+    fn process(&mut self, input: Input<'_>, out: &mut Vec<Output>) -> Result<(), Rejection> {
+        match input {
+            Input::Accelerations(message) => Pipeline::process(self, message, out),
+            Input::JointState {
+                message,
+                receive_time_ns,
+            } => Pipeline::process_joint_state(self, message, receive_time_ns, out),
+        }
+    }
+
+    fn take_notice(&mut self) -> Option<Notice> {
+        Pipeline::take_notice(self)
     }
 
     fn take_deferred_rejection(&mut self) -> Option<Rejection> {

@@ -11,9 +11,11 @@
 pub mod bag_sink;
 pub mod core;
 
-pub use self::core::{Core, CoreError, CoreFactory, model_from_urdf, pipeline_factory};
+pub use self::core::{Core, CoreError, CoreFactory, Input, model_from_urdf, pipeline_factory};
 
+use crate::config::InputType;
 use crate::msgs::hodyn_msgs::msg::JointAccelerations;
+use crate::msgs::sensor_msgs::msg::JointState;
 use crate::msgs::{self, CdrError};
 use crate::pipeline::{Output, OutputKind, Rejection};
 
@@ -60,10 +62,12 @@ impl From<Rejection> for SampleError {
 }
 
 /// The loop state around the core: the decoded sample, the outputs and the encode buffers,
-/// all reused from sample to sample.
-#[derive(Default)]
+/// all reused from sample to sample. A driver decodes one input type (`input.type`), fixed
+/// when it is made: [`Driver::new`] accelerations, [`Driver::for_input`] either.
 pub struct Driver {
+    input_type: InputType,
     sample: JointAccelerations,
+    joint_state: JointState,
     outputs: Vec<Output>,
     encoded: Vec<u8>,
     /// The decoded sample re-encoded for a recording sink (the live input path).
@@ -72,13 +76,35 @@ pub struct Driver {
     encode_errors: u64,
 }
 
+impl Default for Driver {
+    fn default() -> Self {
+        Self::for_input(InputType::JointAccelerations)
+    }
+}
+
 impl Driver {
+    /// A driver of `JointAccelerations` samples.
     pub fn new() -> Self {
+        Self::default()
+    }
+
+    /// A driver of the given input type.
+    pub fn for_input(input_type: InputType) -> Self {
         Self {
+            input_type,
+            sample: JointAccelerations::default(),
+            joint_state: JointState::default(),
             outputs: Vec::with_capacity(16),
             encoded: Vec::with_capacity(4096),
-            ..Self::default()
+            input: Vec::new(),
+            per_kind: [0; OutputKind::ALL.len()],
+            encode_errors: 0,
         }
+    }
+
+    /// The input type this driver decodes.
+    pub fn input_type(&self) -> InputType {
+        self.input_type
     }
 
     /// A sample as stored (replay, benchmarks): the sink gets the bytes as they are, decodable
@@ -93,13 +119,18 @@ impl Driver {
         if sink.wants_input() {
             sink.input(cdr, log_time_ns);
         }
-        if let Err(error) = msgs::decode_cdr_into(cdr, &mut self.sample) {
+        let decoded = match self.input_type {
+            InputType::JointAccelerations => msgs::decode_cdr_into(cdr, &mut self.sample),
+            InputType::JointStates => msgs::decode_cdr_into(cdr, &mut self.joint_state),
+        };
+        if let Err(error) = decoded {
             core.reject_malformed(&error.to_string());
             sink.processed();
             sink.end_sample();
             return Err(SampleError::Malformed(error));
         }
-        Ok(self.run(core, log_time_ns, sink)?)
+        // A stored sample's log time stands for its receive time (the stamp fallback).
+        Ok(self.run(core, log_time_ns, Some(log_time_ns), sink)?)
     }
 
     /// Where a transport that decodes itself (the live DDS reader, under the same policy
@@ -110,27 +141,68 @@ impl Driver {
         &mut self.sample
     }
 
-    /// The sample decoded into [`sample_mut`](Self::sample_mut); log time = its header stamp
-    /// (time from stamps only, so a live recording is reproducible).
+    /// The `JointState` counterpart of [`sample_mut`](Self::sample_mut), for a driver made with
+    /// [`InputType::JointStates`].
+    pub fn joint_state_mut(&mut self) -> &mut JointState {
+        &mut self.joint_state
+    }
+
+    /// The sample decoded into [`sample_mut`](Self::sample_mut) or
+    /// [`joint_state_mut`](Self::joint_state_mut) (by the driver's input type); log time = its
+    /// header stamp (time from stamps only, so a live recording is reproducible). No receive
+    /// time: a `JointState` with a zero stamp is rejected even with `input.stamp_fallback`.
     pub fn process_decoded<C: Core + ?Sized, S: Sink + ?Sized>(
         &mut self,
         core: &mut C,
         sink: &mut S,
     ) -> Result<(), Rejection> {
-        let log_time_ns = self.sample.header.stamp.as_nanos().max(0) as u64;
+        self.process_decoded_at(core, None, sink)
+    }
+
+    /// [`process_decoded`](Self::process_decoded) with the time the sample was received (ns
+    /// since the epoch): a `JointState` whose stamp is zero is logged (and recorded) at it, and
+    /// with `input.stamp_fallback` the core uses it as the stamp, so replaying the recording
+    /// gives the same outputs.
+    pub fn process_decoded_at<C: Core + ?Sized, S: Sink + ?Sized>(
+        &mut self,
+        core: &mut C,
+        receive_time_ns: Option<u64>,
+        sink: &mut S,
+    ) -> Result<(), Rejection> {
+        let log_time_ns = match self.input_type {
+            InputType::JointAccelerations => self.sample.header.stamp.as_nanos().max(0) as u64,
+            InputType::JointStates => {
+                let stamp = &self.joint_state.header.stamp;
+                match receive_time_ns {
+                    Some(received) if stamp.sec == 0 && stamp.nanosec == 0 => received,
+                    _ => stamp.as_nanos().max(0) as u64,
+                }
+            }
+        };
         if sink.wants_input() {
             self.input.clear();
-            match msgs::encode_cdr_into(&self.sample, &mut self.input) {
+            let encoded = match self.input_type {
+                InputType::JointAccelerations => {
+                    msgs::encode_cdr_into(&self.sample, &mut self.input)
+                }
+                InputType::JointStates => msgs::encode_cdr_into(&self.joint_state, &mut self.input),
+            };
+            match encoded {
                 Ok(()) => sink.input(&self.input, log_time_ns),
                 Err(_) => self.encode_errors += 1,
             }
         }
-        self.run(core, log_time_ns, sink)
+        self.run(core, log_time_ns, receive_time_ns, sink)
     }
 
-    /// The last sample decoded (valid after a successful decode).
+    /// The last `JointAccelerations` sample decoded (valid after a successful decode).
     pub fn sample(&self) -> &JointAccelerations {
         &self.sample
+    }
+
+    /// The last `JointState` sample decoded (valid after a successful decode).
+    pub fn joint_state(&self) -> &JointState {
+        &self.joint_state
     }
 
     /// End of input: the core's pending outputs, with the last input's log time.
@@ -161,10 +233,18 @@ impl Driver {
         &mut self,
         core: &mut C,
         log_time_ns: u64,
+        receive_time_ns: Option<u64>,
         sink: &mut S,
     ) -> Result<(), Rejection> {
         core.recycle(&mut self.outputs);
-        let result = core.process(&self.sample, &mut self.outputs);
+        let input = match self.input_type {
+            InputType::JointAccelerations => Input::Accelerations(&self.sample),
+            InputType::JointStates => Input::JointState {
+                message: &self.joint_state,
+                receive_time_ns,
+            },
+        };
+        let result = core.process(input, &mut self.outputs);
         sink.processed();
         self.emit(log_time_ns, sink);
         core.recycle(&mut self.outputs);

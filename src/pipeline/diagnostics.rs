@@ -41,6 +41,16 @@ pub struct Counters {
     pub fit_residual_rms: Option<f64>,
     /// Smoothing: λ per tracked joint, once chosen.
     pub smoothing_lambdas: Vec<f64>,
+    /// Joint states: joints of the input that are not tracked and ignored (how many names).
+    pub ignored_joints: u64,
+    /// Joint states: samples whose zero stamp was replaced by the receive time.
+    pub stamp_fallbacks: u64,
+    /// Joint states: estimates restarted after consecutive outliers that agreed.
+    pub outlier_restarts: u64,
+    /// Joint states: σ of the positions per tracked joint, once chosen.
+    pub position_sigma: Vec<f64>,
+    /// Joint states: the lag in samples, once the sample interval is known.
+    pub lag_samples: usize,
 }
 
 impl Counters {
@@ -66,8 +76,15 @@ impl Counters {
     }
 
     /// The counters as a DiagnosticStatus; WARN when samples were rejected since
-    /// `rejected_before` (the total at the previous report).
-    pub fn status(&self, rejected_before: u64, joints: &[String], mode: &str) -> DiagnosticStatus {
+    /// `rejected_before` (the total at the previous report). `joint_states`: with the position
+    /// path's counters.
+    pub fn status(
+        &self,
+        rejected_before: u64,
+        joints: &[String],
+        mode: &str,
+        joint_states: bool,
+    ) -> DiagnosticStatus {
         let kv = |key: &str, value: String| KeyValue {
             key: key.to_owned(),
             value,
@@ -92,9 +109,24 @@ impl Counters {
                 self.fit_residual_rms
                     .map_or_else(String::new, |r| format!("{r:e}")),
             ),
-            kv("joints", joints.join(",")),
-            kv("mode", mode.to_owned()),
         ]);
+        if joint_states {
+            values.extend([
+                kv("ignored_joints", self.ignored_joints.to_string()),
+                kv("stamp_fallbacks", self.stamp_fallbacks.to_string()),
+                kv("outlier_restarts", self.outlier_restarts.to_string()),
+                kv(
+                    "position_sigma",
+                    self.position_sigma
+                        .iter()
+                        .map(|s| format!("{s:e}"))
+                        .collect::<Vec<_>>()
+                        .join(","),
+                ),
+                kv("lag_samples", self.lag_samples.to_string()),
+            ]);
+        }
+        values.extend([kv("joints", joints.join(",")), kv("mode", mode.to_owned())]);
         let new_rejections = self.rejected_total().saturating_sub(rejected_before);
         let (level, message) = if new_rejections > 0 {
             (

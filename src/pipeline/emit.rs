@@ -30,6 +30,11 @@ impl Pipeline {
                 }
             }
         }
+        self.emit_derivatives(stamp_ns, out);
+    }
+
+    /// The output group of the derivatives in `self.derivatives` at `stamp_ns`.
+    pub(super) fn emit_derivatives(&mut self, stamp_ns: i64, out: &mut Vec<Output>) {
         if !validate::derivatives_finite(&self.derivatives) {
             // Never published; counted (reachable only with input.max_abs_acceleration raised).
             self.counters.non_finite_outputs += 1;
@@ -121,6 +126,7 @@ impl Pipeline {
     /// the last diagnostics message.
     pub fn diagnostic_status(&self) -> DiagnosticStatus {
         let mode = match (&self.lambdas, self.smoothing) {
+            _ if self.position.is_some() => "joint states (position estimator)".to_owned(),
             (_, Smoothing::Off) => "interpolation".to_owned(),
             (None, _) => format!("smoothing {} (choosing λ)", self.config.spline_smoothing),
             (Some(l), _) => format!("smoothing {} λ={l:?}", self.config.spline_smoothing),
@@ -134,6 +140,7 @@ impl Pipeline {
             self.rejected_at_last_report,
             &self.joints,
             &format!("{mode}, {model}"),
+            self.position.is_some(),
         )
     }
 }

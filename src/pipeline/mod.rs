@@ -48,8 +48,11 @@
 pub mod diagnostics;
 mod emit;
 pub mod fit;
+pub mod joint_state;
 mod messages;
 pub mod output;
+mod position;
+mod position_gate;
 mod sequence;
 mod services;
 pub mod validate;
@@ -59,7 +62,7 @@ use std::collections::VecDeque;
 pub use diagnostics::Counters;
 pub use output::{OUTPUT_KINDS, Output, OutputKind, OutputQos, OutputSpec};
 pub use services::{MAX_REPLY_BYTES, ReplyLimits};
-pub use validate::Rejection;
+pub use validate::{Notice, Rejection};
 
 use crate::config::HodynConfig;
 use crate::dynamics::Model;
@@ -163,6 +166,10 @@ pub struct Pipeline {
     last_stamp_ns: Option<i64>,
     held: Option<Held>,
     deferred: Option<Rejection>,
+    /// The position path (`input.type: joint_states`).
+    position: Option<position::PositionPath>,
+    /// One-time notices not yet taken by the adapter.
+    notices: VecDeque<Notice>,
     frame_id: String,
     /// Per sample: stamps of the current fit's knots not yet output. Grid: the newest lag + 1.
     knot_stamps: VecDeque<i64>,
@@ -240,6 +247,9 @@ impl Pipeline {
             last_stamp_ns: None,
             held: None,
             deferred: None,
+            position: (config.input_type == crate::config::InputType::JointStates)
+                .then(position::PositionPath::new),
+            notices: VecDeque::new(),
             frame_id: String::new(),
             knot_stamps: VecDeque::new(),
             next_grid_ns: None,
@@ -328,7 +338,14 @@ impl Pipeline {
     ) -> Result<(), Rejection> {
         out.append(&mut self.pending);
         let before = out.len();
-        let result = self.process_valid(input, out);
+        let result = if self.config.input_type == crate::config::InputType::JointStates {
+            Err(Rejection::WrongInputType {
+                expected: self.config.input_type.message_type(),
+                found: crate::config::InputType::JointAccelerations.message_type(),
+            })
+        } else {
+            self.process_valid(input, out)
+        };
         if let Err(rejection) = &result {
             self.count_rejection(rejection);
         }
@@ -378,6 +395,11 @@ impl Pipeline {
     pub fn finish(&mut self, out: &mut Vec<Output>) {
         out.append(&mut self.pending);
         let before = out.len();
+        if self.position.is_some() {
+            self.position_finish(out);
+            self.counters.outputs += (out.len() - before) as u64;
+            return;
+        }
         if let Some(held) = self.held.take()
             && let Err(rejection) = self.accept_jump(held, out)
         {

@@ -249,7 +249,7 @@ fn held_stamp(last: Option<i64>) -> i64 {
 }
 
 /// The first multiple of `period_ns` at or after `stamp_ns`.
-fn ceil_to_grid(stamp_ns: i64, period_ns: i64) -> i64 {
+pub(super) fn ceil_to_grid(stamp_ns: i64, period_ns: i64) -> i64 {
     let floor = stamp_ns.div_euclid(period_ns) * period_ns;
     if floor == stamp_ns {
         floor

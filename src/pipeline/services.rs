@@ -90,11 +90,26 @@ impl Pipeline {
                 MAX_REPLY_BYTES
             ));
         }
-        let Some(fit) = &self.fit else {
-            return fail("no fit yet: no samples accepted".to_owned());
+        let position = self.position.as_ref();
+        let range = match (position, &self.fit) {
+            (Some(path), _) => path
+                .range_ns()
+                .ok_or("no segments yet: the estimate emits its first at the lag"),
+            (None, Some(fit)) => fit
+                .buffered_range_ns()
+                .ok_or("no fit yet: too few samples for the end conditions"),
+            (None, None) => Err("no fit yet: no samples accepted"),
         };
-        let Some((start_ns, end_ns)) = fit.buffered_range_ns() else {
-            return fail("no fit yet: too few samples for the end conditions".to_owned());
+        let (start_ns, end_ns) = match range {
+            Ok(range) => range,
+            Err(message) => return fail(message.to_owned()),
+        };
+        let evaluate = |stamp_ns: i64, derivatives: &mut [crate::spline::Derivatives]| match (
+            position, &self.fit,
+        ) {
+            (Some(path), _) => path.evaluate(stamp_ns, derivatives),
+            (None, Some(fit)) => fit.evaluate(stamp_ns, derivatives).is_ok(),
+            (None, None) => false,
         };
         let mut derivatives = vec![[0.0; 6]; self.joints.len()];
         let mut response = Evaluate_Response {
@@ -109,7 +124,7 @@ impl Pipeline {
                 Ok(ns) => ns,
                 Err(err) => return fail(format!("stamps[{index}]: {err}")),
             };
-            if fit.evaluate(stamp_ns, &mut derivatives).is_err() {
+            if !evaluate(stamp_ns, &mut derivatives) {
                 return fail(format!(
                     "stamps[{index}] = {} s is outside the buffered range [{}, {}] s",
                     seconds(stamp_ns),
@@ -186,15 +201,21 @@ impl Pipeline {
             selected = (0..self.joints.len()).collect();
         }
         selected.sort_unstable();
-        let Some(fit) = &self.fit else {
+        let spans: Vec<crate::spline::stream::SpanRef<'_>> = match (&self.position, &self.fit) {
+            (Some(path), _) => path.spans().collect(),
+            (None, Some(fit)) => fit.settled_segments().collect(),
+            (None, None) => Vec::new(),
+        };
+        if spans.is_empty() {
             return GetSegments_Response {
                 success: true,
                 message: "no segments yet".to_owned(),
                 segments: Vec::new(),
             };
-        };
+        }
         let overlapping = || {
-            fit.settled_segments()
+            spans
+                .iter()
                 .filter(move |s| s.start_ns <= end_ns && s.start_ns + s.duration_ns >= start_ns)
         };
         let count = overlapping().count() * selected.len();
@@ -210,7 +231,7 @@ impl Pipeline {
         let mut segments = Vec::with_capacity(count);
         for span in overlapping() {
             for &j in &selected {
-                segments.push(messages::segment(&self.joints[j], &span, j));
+                segments.push(messages::segment(&self.joints[j], span, j));
             }
         }
         GetSegments_Response {
@@ -268,6 +289,18 @@ impl Pipeline {
         }
         let mut pending = std::mem::take(&mut self.pending);
         let before = pending.len();
+        if self.position.is_some() {
+            self.position_reset(&targets, &mut pending);
+            self.counters.outputs += (pending.len() - before) as u64;
+            self.pending = pending;
+            return Reset_Response {
+                success: true,
+                message: format!(
+                    "estimate restarts at the next sample ({} joints set)",
+                    request.name.len()
+                ),
+            };
+        }
         self.end_fit(&mut pending);
         for (index, position, velocity) in targets {
             self.start_position[index] = position;

@@ -40,6 +40,81 @@ pub enum Rejection {
     /// The fit refused a sample that passed validation (an internal limit, e.g. a solver's
     /// capacity); the sample is dropped like any rejected one.
     FitError { message: String },
+    /// JointState: an array (position, velocity, effort) neither empty nor as long as `name`.
+    ArrayLength {
+        field: &'static str,
+        names: usize,
+        values: usize,
+    },
+    /// JointState: the array the estimator measures (position, or velocity) is empty.
+    MissingField { field: &'static str },
+    /// JointState: `header.stamp` is zero (not stamped by its publisher) and
+    /// `input.stamp_fallback` is off.
+    ZeroStamp,
+    /// JointState: a position (or velocity) further from the estimator's prediction than the
+    /// outlier gate allows (docs/design.md#gaps-and-validation).
+    Outlier {
+        joint: String,
+        value: f64,
+        predicted: f64,
+        limit: f64,
+    },
+    /// A message of the other input type than `input.type` says.
+    WrongInputType {
+        expected: &'static str,
+        found: &'static str,
+    },
+}
+
+/// Something about the input the adapter should log once (not a rejection: the samples are
+/// used). The core counts it; [`crate::driver::Core::take_notice`] hands it over once.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Notice {
+    /// The input names joints that are not tracked (a gripper's fingers in a robot's
+    /// `/joint_states`): their values are ignored.
+    IgnoredJoints { joints: Vec<String> },
+    /// A zero `header.stamp` was replaced by the receive (or log) time, as
+    /// `input.stamp_fallback` allows: outputs are stamped with arrival times, not measurement
+    /// times.
+    StampFallback { receive_time_ns: u64 },
+    /// `position.bandwidth_hz` is too close to the sample rate for the model: a lower cutoff
+    /// is used.
+    BandwidthLimited { configured_hz: f64, used_hz: f64 },
+    /// The position estimator could not be built from the first samples (their stamps or
+    /// values); the block's samples are counted as `fit_error`.
+    EstimatorRefused { message: String },
+}
+
+impl fmt::Display for Notice {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            Notice::IgnoredJoints { joints } => write!(
+                f,
+                "ignoring joints of the input that are not tracked: {}",
+                joints.join(", ")
+            ),
+            Notice::StampFallback { receive_time_ns } => write!(
+                f,
+                "a sample has a zero header.stamp: using its receive time {} s instead \
+                 (input.stamp_fallback); outputs carry arrival times, not measurement times",
+                seconds(*receive_time_ns as i64)
+            ),
+            Notice::BandwidthLimited {
+                configured_hz,
+                used_hz,
+            } => write!(
+                f,
+                "position.bandwidth_hz {configured_hz} Hz is too high for the sample rate: \
+                 using {used_hz:.3} Hz (0.4 x the rate)"
+            ),
+            Notice::EstimatorRefused { message } => {
+                write!(
+                    f,
+                    "the position estimator refused the first samples: {message}"
+                )
+            }
+        }
+    }
 }
 
 impl Rejection {
@@ -58,11 +133,16 @@ impl Rejection {
             Rejection::InvalidStamp { .. } => "invalid_stamp",
             Rejection::MalformedCdr { .. } => "malformed_cdr",
             Rejection::FitError { .. } => "fit_error",
+            Rejection::WrongInputType { .. } => "wrong_input_type",
+            Rejection::ArrayLength { .. } => "array_length",
+            Rejection::MissingField { .. } => "missing_field",
+            Rejection::ZeroStamp => "zero_stamp",
+            Rejection::Outlier { .. } => "outlier",
         }
     }
 
     /// Every reason, for counters that report zeros too.
-    pub const REASONS: [&'static str; 12] = [
+    pub const REASONS: [&'static str; 17] = [
         "length_mismatch",
         "empty",
         "duplicate_joint",
@@ -75,6 +155,11 @@ impl Rejection {
         "invalid_stamp",
         "malformed_cdr",
         "fit_error",
+        "wrong_input_type",
+        "array_length",
+        "missing_field",
+        "zero_stamp",
+        "outlier",
     ];
 
     /// Position of this rejection's reason in [`REASONS`](Self::REASONS).
@@ -98,7 +183,7 @@ impl fmt::Display for Rejection {
             Rejection::UnknownJoint { joint } => write!(f, "unknown joint `{joint}`"),
             Rejection::MissingJoint { joint } => write!(f, "joint `{joint}` is missing"),
             Rejection::NonFinite { joint, value } => {
-                write!(f, "acceleration of `{joint}` is {value}")
+                write!(f, "value of `{joint}` is {value}")
             }
             Rejection::OutOfRange {
                 joint,
@@ -132,6 +217,35 @@ impl fmt::Display for Rejection {
             }
             Rejection::MalformedCdr { message } => write!(f, "undecodable message: {message}"),
             Rejection::FitError { message } => write!(f, "the fit refused the sample: {message}"),
+            Rejection::ArrayLength {
+                field,
+                names,
+                values,
+            } => write!(
+                f,
+                "{names} joint names but {values} {field} values (each array is as long as \
+                 `name` or empty)"
+            ),
+            Rejection::MissingField { field } => {
+                write!(f, "no {field} values, and the estimator measures {field}")
+            }
+            Rejection::ZeroStamp => write!(
+                f,
+                "header.stamp is zero (set input.stamp_fallback to use the receive time)"
+            ),
+            Rejection::Outlier {
+                joint,
+                value,
+                predicted,
+                limit,
+            } => write!(
+                f,
+                "`{joint}` is {value:e}, {:e} from the predicted {predicted:e} (gate {limit:e})",
+                (value - predicted).abs()
+            ),
+            Rejection::WrongInputType { expected, found } => {
+                write!(f, "a {found} message, but input.type expects {expected}")
+            }
         }
     }
 }
@@ -357,6 +471,23 @@ mod tests {
             },
             Rejection::FitError {
                 message: "x".into(),
+            },
+            Rejection::WrongInputType {
+                expected: "a",
+                found: "b",
+            },
+            Rejection::ArrayLength {
+                field: "position",
+                names: 2,
+                values: 1,
+            },
+            Rejection::MissingField { field: "position" },
+            Rejection::ZeroStamp,
+            Rejection::Outlier {
+                joint: "a".into(),
+                value: 100.0,
+                predicted: 1.0,
+                limit: 0.01,
             },
         ];
         assert_eq!(all.len(), Rejection::REASONS.len());

@@ -2,7 +2,8 @@
 //! [--expect REF.mcap [--tol X]]`: the live pipeline, offline, bit for bit.
 //!
 //! - Input: every `hodyn_msgs/msg/JointAccelerations` message (or those on `--input-topic`) of any
-//!   ros2-profile MCAP, in log-time order, whoever wrote it. Undecodable payloads are counted as
+//!   ros2-profile MCAP, in log-time order, whoever wrote it; or its `sensor_msgs/msg/JointState`
+//!   messages (a `ros2 bag record /joint_states`), chosen as [`input`] says. Undecodable payloads are counted as
 //!   rejected (`malformed_cdr`), never fatal; a truncated file is read up to the cut (warned).
 //! - OUT: the input messages as they were (same bytes, schema and channel metadata) and every
 //!   output on `/<topic>` (namespace `/`), log time = publish time = log time of the input that
@@ -19,6 +20,7 @@
 //!   `{"topic", "log_time", "type", "message"}` (for the interop tests).
 
 mod compare;
+pub mod input;
 
 use std::collections::BTreeMap;
 
@@ -32,7 +34,7 @@ use hodyn::bag::schema::MESSAGE_ENCODING;
 use hodyn::bag::{
     BagMessage, BagReader, Compression, ThreadedBagWriter, ThreadedOptions, WriteOptions,
 };
-use hodyn::config::{HodynConfig, params_file};
+use hodyn::config::{HodynConfig, InputType, params_file};
 use hodyn::driver::bag_sink::BagSink;
 use hodyn::driver::{Driver, SampleError, Sink as _, model_from_urdf};
 use hodyn::dynamics::Model;
@@ -57,9 +59,13 @@ pub struct ReplayArgs {
     /// ROS parameter file (`hodyn: ros__parameters:` or `/**:`).
     #[arg(long)]
     pub config: Option<PathBuf>,
-    /// Only this topic's JointAccelerations (default: every JointAccelerations topic).
+    /// Only this topic's messages (JointAccelerations or JointState; default: every
+    /// JointAccelerations topic, or the JointState ones of a recording without those).
     #[arg(long)]
     pub input_topic: Option<String>,
+    /// The input message type, overriding the config's `input.type`.
+    #[arg(long, value_enum)]
+    pub input_type: Option<input::InputTypeArg>,
     /// Reference recording: compare every output message with it; exit 1 on differences.
     #[arg(long)]
     pub expect: Option<PathBuf>,
@@ -79,8 +85,6 @@ fn parse_compression(text: &str) -> Result<Compression, String> {
     text.parse()
         .map_err(|e: hodyn::bag::UnknownCompression| e.to_string())
 }
-
-pub const JOINT_ACCELERATIONS: &str = JointAccelerations::TYPE_NAME;
 
 /// The help text after the options: OUT's topics come from the output table.
 fn after_help() -> String {
@@ -172,12 +176,23 @@ pub fn run(args: &ReplayArgs) -> anyhow::Result<ExitCode> {
             args.input.display()
         );
     }
-    let config = load_config(args.config.as_deref())?;
+    let mut config = load_config(args.config.as_deref())?;
     let model = load_model(&config)?;
     let spline_only = model.is_none();
-    let mut pipeline = Pipeline::new(&config, model).context("pipeline configuration")?;
     // (BagError names the file already: no context chain, so the line stays short.)
     let reader = BagReader::open(&args.input).map_err(|e| anyhow::anyhow!("{e}"))?;
+    let choice = input::choose(
+        reader.channels(),
+        &config,
+        args.input_topic.as_deref(),
+        args.input_type,
+    )?;
+    if let Some(note) = &choice.note {
+        eprintln!("{note}");
+    }
+    config.input_type = choice.input_type;
+    let input_type_name = choice.input_type.message_type();
+    let mut pipeline = Pipeline::new(&config, model).context("pipeline configuration")?;
     if spline_only {
         eprintln!(
             "hodyn replay: no robot model (no robot_description_file or robot_description in the config): spline-only, no energies or torques"
@@ -200,7 +215,7 @@ pub fn run(args: &ReplayArgs) -> anyhow::Result<ExitCode> {
     let writer =
         ThreadedBagWriter::create_with(&args.out, &options).map_err(|e| anyhow::anyhow!("{e}"))?;
     let mut sink = BagSink::new(writer);
-    let mut driver = Driver::new();
+    let mut driver = Driver::for_input(choice.input_type);
     let progress = progress_bar(reader.message_count());
     let mut samples_in = 0u64;
     let mut last_log_time = 0u64;
@@ -223,12 +238,7 @@ pub fn run(args: &ReplayArgs) -> anyhow::Result<ExitCode> {
         if let Some(bar) = &progress {
             bar.inc(1);
         }
-        let is_input = message.schema_name() == JOINT_ACCELERATIONS
-            && args
-                .input_topic
-                .as_deref()
-                .is_none_or(|t| t == message.topic());
-        if !is_input {
+        if !choice.takes(&message.channel) {
             continue;
         }
         samples_in += 1;
@@ -241,7 +251,7 @@ pub fn run(args: &ReplayArgs) -> anyhow::Result<ExitCode> {
                 .unwrap_or_default();
             sink.writer().add_topic_raw(
                 &channel.topic,
-                JOINT_ACCELERATIONS,
+                input_type_name,
                 &schema_text,
                 &channel.metadata,
             )?;
@@ -252,8 +262,14 @@ pub fn run(args: &ReplayArgs) -> anyhow::Result<ExitCode> {
         if channel.message_encoding == MESSAGE_ENCODING {
             let result =
                 driver.process_cdr(&mut pipeline, &message.data, message.log_time_ns, &mut sink);
+            while let Some(notice) = pipeline.take_notice() {
+                eprintln!("hodyn replay: {}: {notice}", channel.topic);
+            }
             if !joints_match && !matches!(result, Err(SampleError::Malformed(_))) {
-                let names = &driver.sample().name;
+                let names = match choice.input_type {
+                    InputType::JointAccelerations => &driver.sample().name,
+                    InputType::JointStates => &driver.joint_state().name,
+                };
                 joints_match = names.iter().any(|n| configured_joints.contains(n));
                 note_joints(&mut input_joints, names);
             }
@@ -268,6 +284,9 @@ pub fn run(args: &ReplayArgs) -> anyhow::Result<ExitCode> {
         sink.take_error()?;
     }
     driver.finish(&mut pipeline, last_log_time, &mut sink);
+    while let Some(notice) = pipeline.take_notice() {
+        eprintln!("hodyn replay: {notice}");
+    }
     sink.finish()?;
     let per_topic: BTreeMap<String, u64> = OutputKind::ALL
         .iter()
@@ -301,8 +320,9 @@ pub fn run(args: &ReplayArgs) -> anyhow::Result<ExitCode> {
     }
     if samples_in == 0 {
         eprintln!(
-            "hodyn replay: warning: no {JOINT_ACCELERATIONS} messages{} in {}",
-            args.input_topic
+            "hodyn replay: warning: no {input_type_name} messages{} in {}",
+            choice
+                .topic
                 .as_deref()
                 .map(|t| format!(" on {t}"))
                 .unwrap_or_default(),

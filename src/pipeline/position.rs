@@ -1,0 +1,639 @@
+//! The pipeline on `sensor_msgs/JointState` input (`input.type: joint_states`): encoder
+//! positions (and velocities) through the position estimator
+//! (docs/design.md#the-joint-state-estimator), with the same outputs as the acceleration path.
+//!
+//! - The first [`block_samples`] accepted samples are held: their spacing sets the estimator's
+//!   nominal interval (and so Q_c and a lag given in seconds) and, with `position.noise: auto`,
+//!   their positions give σ per joint ([`estimate_sigma`]). A record shorter than that uses
+//!   what it has.
+//! - Per sample, when a segment is emitted at the lag (final: emitted segments never change),
+//!   one output group at its end knot (and at its start for the first segment of a fit); on a
+//!   grid (`output.rate_hz` > 0) at every grid stamp the emitted segments cover. Each emitted
+//!   segment goes out in a `SegmentArray`.
+//! - Gaps and stamp jumps follow the acceleration path's rule (a held sample, confirmed or
+//!   contradicted by the next): a confirmed gap finishes the estimate (its remaining segments
+//!   are emitted) and restarts it at the held sample.
+//! - Outliers: see [`gate`](super::position_gate).
+
+use super::position_gate::{Gate, OUTLIER_RESTART};
+use super::*;
+use crate::config::{InputType, PositionLag, PositionNoise, UseVelocity};
+use crate::spline::position::{
+    Measured, PositionConfig, PositionEstimator, Span, Start, State, estimate_sigma,
+    lag_for_bandwidth, revolute_encoder_sigma,
+};
+use crate::spline::segment::evaluate_local;
+use crate::spline::stream::SpanRef;
+use joint_state::{Fields, map_joint_state, untracked_names};
+
+/// Samples held at the start to measure the interval and, with `position.noise: auto`, σ.
+pub fn block_samples(noise: PositionNoise) -> usize {
+    match noise {
+        PositionNoise::Auto => 64,
+        _ => 8,
+    }
+}
+
+/// Highest cutoff used, as a fraction of the sample rate (the model needs f_c h < 1/2).
+pub const MAX_BANDWIDTH_FRACTION: f64 = 0.4;
+
+/// One accepted sample in tracked order.
+#[derive(Clone, Debug, Default)]
+pub(super) struct PositionSample {
+    pub stamp_ns: i64,
+    pub positions: Vec<f64>,
+    pub velocities: Vec<f64>,
+    pub frame_id: String,
+}
+
+/// The position path's state inside the [`Pipeline`].
+pub(super) struct PositionPath {
+    pub estimator: Option<PositionEstimator>,
+    /// What the samples measure, fixed by the first valid message (`position.use_velocity`).
+    pub fields: Option<Fields>,
+    pub block: Vec<PositionSample>,
+    pub held: Option<PositionSample>,
+    pub sample: PositionSample,
+    pub order: Vec<usize>,
+    /// Whether the next emitted segment is the first of its fit (its start knot is output too).
+    pub fit_start: bool,
+    pub reported_untracked: bool,
+    pub reported_fallback: bool,
+    pub gate: Gate,
+    /// Consecutive outlier rejections (reset by an accepted sample).
+    pub outliers_in_a_row: usize,
+}
+
+impl PositionPath {
+    pub fn new() -> Self {
+        Self {
+            estimator: None,
+            fields: None,
+            block: Vec::new(),
+            held: None,
+            sample: PositionSample::default(),
+            order: Vec::new(),
+            fit_start: true,
+            reported_untracked: false,
+            reported_fallback: false,
+            gate: Gate::default(),
+            outliers_in_a_row: 0,
+        }
+    }
+}
+
+impl PositionPath {
+    /// The emitted segments (final), oldest first, as the services give them.
+    pub fn spans(&self) -> impl Iterator<Item = SpanRef<'_>> {
+        self.estimator
+            .iter()
+            .flat_map(|e| e.segments())
+            .map(|span| span_ref(&span))
+    }
+
+    /// [first start, last end] of the emitted segments in the window.
+    pub fn range_ns(&self) -> Option<(i64, i64)> {
+        let estimator = self.estimator.as_ref()?;
+        let first = estimator.segments().next()?;
+        let last = estimator.segments().next_back()?;
+        Some((first.start_ns, last.start_ns + last.duration_ns))
+    }
+
+    /// q … q''''' of every joint at `stamp_ns` from the emitted segment holding it (the newest
+    /// one where two meet); false outside them.
+    pub fn evaluate(&self, stamp_ns: i64, out: &mut [crate::spline::Derivatives]) -> bool {
+        let Some(estimator) = &self.estimator else {
+            return false;
+        };
+        let Some(span) = estimator
+            .segments()
+            .rev()
+            .find(|s| s.start_ns <= stamp_ns && stamp_ns <= s.start_ns + s.duration_ns)
+        else {
+            return false;
+        };
+        let s = (stamp_ns - span.start_ns) as f64 * 1e-9;
+        for (d, c) in out.iter_mut().zip(span.coefficients) {
+            *d = evaluate_local(c, s);
+        }
+        true
+    }
+}
+
+impl Pipeline {
+    /// `~/reset` on the position path: the estimate ends (its remaining outputs go to `out`)
+    /// and restarts at the next sample from known states: the named joints at (position,
+    /// velocity, 0), the others at their latest output state (zeros before any).
+    pub(super) fn position_reset(&mut self, targets: &[(usize, f64, f64)], out: &mut Vec<Output>) {
+        let Some(mut path) = self.position.take() else {
+            return;
+        };
+        if let Some(held) = path.held.take()
+            && let Err(rejection) = self.position_restart(&mut path, &held, out)
+        {
+            self.count_rejection(&rejection);
+        }
+        self.position_end_fit(&mut path, out);
+        self.counters.resets += 1;
+        if let Some(estimator) = path.estimator.as_mut() {
+            let mut states: Vec<State> = match estimator.lagged() {
+                Some((_, d)) => d.iter().map(|d| [d[0], d[1], d[2]]).collect(),
+                None => vec![[0.0; 3]; estimator.joint_count()],
+            };
+            for &(joint, position, velocity) in targets {
+                if let Some(state) = states.get_mut(joint) {
+                    *state = [position, velocity, 0.0];
+                }
+            }
+            // Values checked by the service; states of the estimate are finite.
+            let _ = estimator.restart(Start::Known(&states));
+        }
+        self.position = Some(path);
+    }
+}
+
+impl Pipeline {
+    /// One `JointState` sample; appends every output it causes to `out`. `receive_time_ns`:
+    /// when it arrived (or was logged), the stamp of a zero-stamped sample if
+    /// `input.stamp_fallback` is on. An invalid sample returns `Err(Rejection)`, is counted by
+    /// reason and changes nothing else.
+    pub fn process_joint_state(
+        &mut self,
+        input: &JointState,
+        receive_time_ns: Option<u64>,
+        out: &mut Vec<Output>,
+    ) -> Result<(), Rejection> {
+        out.append(&mut self.pending);
+        let before = out.len();
+        let result = match self.position.take() {
+            Some(mut path) => {
+                let result = self.position_sample(&mut path, input, receive_time_ns, out);
+                self.position = Some(path);
+                result
+            }
+            None => Err(Rejection::WrongInputType {
+                expected: self.config.input_type.message_type(),
+                found: InputType::JointStates.message_type(),
+            }),
+        };
+        if let Err(rejection) = &result {
+            self.count_rejection(rejection);
+        }
+        self.counters.outputs += (out.len() - before) as u64;
+        result
+    }
+
+    /// A one-time notice raised by the last sample (see [`Notice`]), for the adapter's log.
+    pub fn take_notice(&mut self) -> Option<Notice> {
+        self.notices.pop_front()
+    }
+
+    fn position_sample(
+        &mut self,
+        path: &mut PositionPath,
+        input: &JointState,
+        receive_time_ns: Option<u64>,
+        out: &mut Vec<Output>,
+    ) -> Result<(), Rejection> {
+        let stamp = &input.header.stamp;
+        let stamp_ns = match (stamp.sec, stamp.nanosec, receive_time_ns) {
+            (0, 0, Some(received)) if self.config.position.stamp_fallback => {
+                if !path.reported_fallback {
+                    path.reported_fallback = true;
+                    self.notices.push_back(Notice::StampFallback {
+                        receive_time_ns: received,
+                    });
+                }
+                i64::try_from(received)
+                    .map_err(|_| Rejection::InvalidStamp { sec: 0, nanosec: 0 })?
+            }
+            (0, 0, _) => return Err(Rejection::ZeroStamp),
+            (sec, nanosec, _) => validate::stamp_ns(sec, nanosec)?,
+        };
+        if self.joints.is_empty() {
+            // No model and no `joints`: the first valid message names them (distinct).
+            let names = &input.name;
+            if let Some(joint) = names
+                .iter()
+                .enumerate()
+                .find_map(|(i, n)| names[..i].contains(n).then(|| n.clone()))
+            {
+                return Err(Rejection::DuplicateJoint { joint });
+            }
+            if names.is_empty() {
+                return Err(Rejection::Empty);
+            }
+            let fields = self.choose_fields(input);
+            map_joint_state(names, input, fields, &mut path.order)?;
+            self.adopt_joints(names.clone());
+        }
+        let fields = path.fields.unwrap_or_else(|| self.choose_fields(input));
+        let mapped = map_joint_state(&self.joints, input, fields, &mut path.order)?;
+        if let Some(previous_ns) = self.last_stamp_ns
+            && stamp_ns <= previous_ns
+        {
+            return Err(Rejection::StampNotIncreasing {
+                stamp_ns,
+                previous_ns,
+            });
+        }
+        path.fields = Some(fields);
+        if mapped.untracked && !path.reported_untracked {
+            path.reported_untracked = true;
+            let joints = untracked_names(&self.joints, input);
+            self.counters.ignored_joints = joints.len() as u64;
+            self.notices.push_back(Notice::IgnoredJoints { joints });
+        }
+        let sample = &mut path.sample;
+        sample.stamp_ns = stamp_ns;
+        sample.positions.clear();
+        sample.velocities.clear();
+        if fields.position {
+            let values = path.order.iter().map(|&i| input.position[i]);
+            sample.positions.extend(values);
+        }
+        if fields.velocity {
+            let values = path.order.iter().map(|&i| input.velocity[i]);
+            sample.velocities.extend(values);
+        }
+        if sample.frame_id != input.header.frame_id {
+            sample.frame_id.clone_from(&input.header.frame_id);
+        }
+        if (stamp.sec, stamp.nanosec) == (0, 0) {
+            self.counters.stamp_fallbacks += 1;
+        }
+        let sample = std::mem::take(&mut path.sample);
+        let result = self.position_sequence(path, &sample, out);
+        path.sample = sample;
+        result
+    }
+
+    /// The fields the estimator uses: positions when the message has them (velocities too as
+    /// `position.use_velocity` says), else velocities only.
+    fn choose_fields(&self, input: &JointState) -> Fields {
+        let has_velocity = !input.velocity.is_empty();
+        let position = !input.position.is_empty();
+        let velocity = match self.config.position.use_velocity {
+            UseVelocity::Yes => true,
+            UseVelocity::No => !position,
+            UseVelocity::Auto => has_velocity || !position,
+        };
+        Fields {
+            position: position || !velocity,
+            velocity,
+        }
+    }
+
+    /// The stamp-jump rule, then the block or the estimator.
+    fn position_sequence(
+        &mut self,
+        path: &mut PositionPath,
+        sample: &PositionSample,
+        out: &mut Vec<Output>,
+    ) -> Result<(), Rejection> {
+        let stamp_ns = sample.stamp_ns;
+        if let Some(held) = path.held.take() {
+            let previous_ns = self.last_stamp_ns.unwrap_or(held.stamp_ns);
+            let confirms = stamp_ns > held.stamp_ns && stamp_ns - held.stamp_ns <= self.max_gap_ns;
+            let continues_old = stamp_ns - previous_ns <= self.max_gap_ns;
+            if !confirms && continues_old {
+                let outlier = Rejection::StampOutlier {
+                    stamp_ns: held.stamp_ns,
+                    previous_ns,
+                };
+                self.count_rejection(&outlier);
+                self.deferred = Some(outlier);
+            } else {
+                self.position_restart(path, &held, out)?;
+                if let Some(previous_ns) = self.last_stamp_ns
+                    && stamp_ns <= previous_ns
+                {
+                    return Err(Rejection::StampNotIncreasing {
+                        stamp_ns,
+                        previous_ns,
+                    });
+                }
+            }
+        }
+        if let Some(previous_ns) = self.last_stamp_ns
+            && stamp_ns - previous_ns > self.max_gap_ns
+        {
+            path.held = Some(sample.clone());
+            return Ok(());
+        }
+        self.position_accept(path, sample, out)
+    }
+
+    /// A confirmed gap: the estimate ends and restarts at `first`.
+    fn position_restart(
+        &mut self,
+        path: &mut PositionPath,
+        first: &PositionSample,
+        out: &mut Vec<Output>,
+    ) -> Result<(), Rejection> {
+        self.position_end_fit(path, out);
+        self.counters.gap_restarts += 1;
+        self.position_accept(path, first, out)
+    }
+
+    /// A valid sample in sequence: into the start block, or through the outlier gate into the
+    /// estimator.
+    fn position_accept(
+        &mut self,
+        path: &mut PositionPath,
+        sample: &PositionSample,
+        out: &mut Vec<Output>,
+    ) -> Result<(), Rejection> {
+        if path.estimator.is_none() {
+            path.block.push(sample.clone());
+            self.accepted_at(sample.stamp_ns, out);
+            if path.block.len() >= block_samples(self.config.position.noise) {
+                self.position_start(path, out);
+            }
+            return Ok(());
+        }
+        if let Some(estimator) = &path.estimator
+            && let Err(rejection) =
+                path.gate
+                    .check(estimator, &self.joints, self.last_stamp_ns, sample)
+        {
+            path.outliers_in_a_row += 1;
+            if path.outliers_in_a_row < OUTLIER_RESTART {
+                return Err(rejection);
+            }
+            // Several samples in a row agree with each other and not with the estimate: the
+            // joint really is there (a re-homed encoder, a wrapped angle). Start afresh.
+            drop(rejection);
+            self.counters.outlier_restarts += 1;
+            self.position_end_fit(path, out);
+        }
+        path.outliers_in_a_row = 0;
+        self.position_push(path, sample, out)?;
+        self.accepted_at(sample.stamp_ns, out);
+        Ok(())
+    }
+
+    fn accepted_at(&mut self, stamp_ns: i64, out: &mut Vec<Output>) {
+        self.counters.accepted += 1;
+        self.last_stamp_ns = Some(stamp_ns);
+        self.diagnostics_due(stamp_ns, out);
+    }
+
+    /// Builds the estimator from the held block and pushes the block's samples.
+    fn position_start(&mut self, path: &mut PositionPath, out: &mut Vec<Output>) {
+        let block = std::mem::take(&mut path.block);
+        if block.len() < 2 {
+            self.counters.unfitted_samples += block.len() as u64;
+            return;
+        }
+        match self.position_config(path, &block) {
+            Ok(config) => match PositionEstimator::new(config) {
+                Ok(estimator) => path.estimator = Some(estimator),
+                Err(e) => {
+                    self.counters.rejected[Rejection::FitError {
+                        message: String::new(),
+                    }
+                    .reason_index()] += block.len() as u64;
+                    self.notices.push_back(Notice::EstimatorRefused {
+                        message: e.to_string(),
+                    });
+                    return;
+                }
+            },
+            Err(message) => {
+                self.notices.push_back(Notice::EstimatorRefused { message });
+                return;
+            }
+        }
+        for sample in &block {
+            if let Err(rejection) = self.position_push(path, sample, out) {
+                self.count_rejection(&rejection);
+            }
+        }
+    }
+
+    /// The estimator's settings from the parameters and the block's stamps and positions.
+    fn position_config(
+        &mut self,
+        path: &PositionPath,
+        block: &[PositionSample],
+    ) -> Result<PositionConfig, String> {
+        let settings = &self.config.position;
+        let fields = path.fields.unwrap_or(Fields {
+            position: true,
+            velocity: false,
+        });
+        let mut spacings: Vec<i64> = block
+            .windows(2)
+            .map(|w| w[1].stamp_ns - w[0].stamp_ns)
+            .collect();
+        spacings.sort_unstable();
+        let interval_s = spacings[spacings.len() / 2] as f64 * 1e-9;
+        let joints = self.joints.len();
+        let mut config = PositionConfig::new(joints, interval_s);
+        config.measured = match (fields.position, fields.velocity) {
+            (true, true) => Measured::PositionVelocity,
+            (false, true) => Measured::Velocity,
+            _ => Measured::Position,
+        };
+        config.velocity_sigma = vec![settings.velocity_noise; joints];
+        config.position_sigma = match settings.noise {
+            PositionNoise::Sigma(sigma) => vec![sigma; joints],
+            PositionNoise::ResolutionBits(bits) => vec![revolute_encoder_sigma(bits); joints],
+            PositionNoise::Auto if fields.position => {
+                let stamps: Vec<i64> = block.iter().map(|s| s.stamp_ns).collect();
+                let estimates: Vec<Option<f64>> = (0..joints)
+                    .map(|j| {
+                        let values: Vec<f64> = block.iter().map(|s| s.positions[j]).collect();
+                        estimate_sigma(&stamps, &values).ok()
+                    })
+                    .collect();
+                // A joint that did not move (or moved exactly) in the block has no noise to
+                // measure: it takes the smallest estimate of the others, else the default.
+                let fallback = estimates
+                    .iter()
+                    .flatten()
+                    .copied()
+                    .fold(f64::INFINITY, f64::min);
+                let fallback = if fallback.is_finite() {
+                    fallback
+                } else {
+                    config.position_sigma[0]
+                };
+                estimates.iter().map(|e| e.unwrap_or(fallback)).collect()
+            }
+            PositionNoise::Auto => config.position_sigma.clone(),
+        };
+        self.counters
+            .position_sigma
+            .clone_from(&config.position_sigma);
+        let limit_hz = MAX_BANDWIDTH_FRACTION / interval_s;
+        config.bandwidth_hz = settings.bandwidth_hz;
+        if config.bandwidth_hz > limit_hz {
+            self.notices.push_back(Notice::BandwidthLimited {
+                configured_hz: settings.bandwidth_hz,
+                used_hz: limit_hz,
+            });
+            config.bandwidth_hz = limit_hz;
+        }
+        config.lag_samples = match settings.lag {
+            PositionLag::Auto => lag_for_bandwidth(config.bandwidth_hz, interval_s),
+            PositionLag::Seconds(s) => (s / interval_s).round() as usize,
+            PositionLag::Samples(n) => n,
+        };
+        self.counters.lag_samples = config.lag_samples;
+        config.window = self.config.spline_window;
+        config.validate().map_err(|e| e.to_string())?;
+        Ok(config)
+    }
+
+    /// One sample into the estimator, and the outputs of the segments it emits.
+    fn position_push(
+        &mut self,
+        path: &mut PositionPath,
+        sample: &PositionSample,
+        out: &mut Vec<Output>,
+    ) -> Result<(), Rejection> {
+        let Some(estimator) = path.estimator.as_mut() else {
+            return Ok(());
+        };
+        let outcome = estimator
+            .push(sample.stamp_ns, &sample.positions, &sample.velocities)
+            .map_err(|e| Rejection::FitError {
+                message: e.to_string(),
+            })?;
+        if self.frame_id != sample.frame_id {
+            self.frame_id.clone_from(&sample.frame_id);
+        }
+        self.counters.settle_lag_knots = estimator.knot_count().min(estimator.config().lag_samples);
+        self.position_emit(path, outcome.emitted, out);
+        Ok(())
+    }
+
+    /// The outputs of the `emitted` newest segments.
+    fn position_emit(&mut self, path: &mut PositionPath, emitted: usize, out: &mut Vec<Output>) {
+        if emitted == 0 {
+            return;
+        }
+        let Some(estimator) = path.estimator.take() else {
+            return;
+        };
+        let skip = estimator.segments().len().saturating_sub(emitted);
+        for span in estimator.segments().skip(skip) {
+            let duration_s = span.duration_ns as f64 * 1e-9;
+            let end_ns = span.start_ns + span.duration_ns;
+            if self.grid_period_ns == 0 {
+                if path.fit_start {
+                    self.position_output(&span, 0.0, span.start_ns, out);
+                }
+                self.position_output(&span, duration_s, end_ns, out);
+            } else {
+                let first = self
+                    .next_grid_ns
+                    .unwrap_or_else(|| sequence::ceil_to_grid(span.start_ns, self.grid_period_ns));
+                let mut next = first;
+                while next <= end_ns {
+                    let s = (next - span.start_ns) as f64 * 1e-9;
+                    self.position_output(&span, s, next, out);
+                    next += self.grid_period_ns;
+                }
+                self.next_grid_ns = Some(next);
+            }
+            path.fit_start = false;
+        }
+        self.position_segments(&estimator, emitted, out);
+        path.estimator = Some(estimator);
+    }
+
+    fn position_output(&mut self, span: &Span<'_>, s: f64, stamp_ns: i64, out: &mut Vec<Output>) {
+        for (d, c) in self.derivatives.iter_mut().zip(span.coefficients) {
+            *d = evaluate_local(c, s);
+        }
+        self.emit_derivatives(stamp_ns, out);
+    }
+
+    /// The SegmentArray of the `emitted` newest segments.
+    fn position_segments(
+        &mut self,
+        estimator: &PositionEstimator,
+        emitted: usize,
+        out: &mut Vec<Output>,
+    ) {
+        let joints = self.joints.len();
+        let spans = emitted.min(estimator.segments().len());
+        if spans == 0 || joints == 0 {
+            return;
+        }
+        let mut array = self.spares.segments.pop().unwrap_or_default();
+        array.segments.truncate(spans * joints);
+        array.segments.resize_with(spans * joints, Default::default);
+        let skip = estimator.segments().len() - spans;
+        let mut end_ns = 0;
+        for (age, span) in estimator.segments().skip(skip).enumerate() {
+            let span = span_ref(&span);
+            for (j, name) in self.joints.iter().enumerate() {
+                messages::fill_segment(&mut array.segments, age * joints + j, name, &span, j);
+            }
+            end_ns = span.start_ns + span.duration_ns;
+        }
+        array.header.stamp = crate::msgs::builtin_interfaces::msg::Time::from_nanos(end_ns);
+        array.header.frame_id.clone_from(&self.frame_id);
+        out.push(Output::Segments(array));
+    }
+
+    /// Ends the estimate (gap, reset, outlier restart, end of input): the block (if still
+    /// held) starts it, its remaining segments are emitted, and the next sample starts afresh.
+    pub(super) fn position_end_fit(&mut self, path: &mut PositionPath, out: &mut Vec<Output>) {
+        if path.estimator.is_none() && !path.block.is_empty() {
+            self.position_start(path, out);
+        }
+        let Some(estimator) = path.estimator.as_mut() else {
+            return;
+        };
+        let knots = estimator.knot_count();
+        let ready = estimator.ready();
+        let emitted = estimator.finish();
+        if ready {
+            self.position_emit(path, emitted, out);
+        } else {
+            self.counters.unfitted_samples += knots as u64;
+        }
+        let Some(estimator) = path.estimator.as_mut() else {
+            return;
+        };
+        // Positions are measured: a fresh (diffuse) start. Velocity-only joints carry their
+        // state (position is the integral of the velocities from it).
+        let carried: Option<Vec<State>> = (!estimator.config().measured.position())
+            .then(|| estimator.lagged())
+            .flatten()
+            .map(|(_, d)| d.iter().map(|d| [d[0], d[1], d[2]]).collect());
+        let start = carried.as_deref().map_or(Start::Diffuse, Start::Known);
+        // Finite by construction (they came from the estimate).
+        let _ = estimator.restart(start);
+        path.fit_start = true;
+        self.next_grid_ns = None;
+    }
+
+    /// End of input on the position path: a held stamp jump is accepted, then the estimate ends.
+    pub(super) fn position_finish(&mut self, out: &mut Vec<Output>) {
+        let Some(mut path) = self.position.take() else {
+            return;
+        };
+        if let Some(held) = path.held.take()
+            && let Err(rejection) = self.position_restart(&mut path, &held, out)
+        {
+            self.count_rejection(&rejection);
+        }
+        self.position_end_fit(&mut path, out);
+        self.position = Some(path);
+    }
+}
+
+/// The estimator's span as the stream's (the same fields).
+pub(super) fn span_ref<'a>(span: &Span<'a>) -> SpanRef<'a> {
+    SpanRef {
+        start_ns: span.start_ns,
+        duration_ns: span.duration_ns,
+        coefficients: span.coefficients,
+    }
+}
