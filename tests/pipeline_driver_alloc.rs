@@ -3,18 +3,20 @@
 //! dynamics, through the driver with a sink shaped like the live node's (it takes each encoded
 //! output by swapping buffers, as the publisher does), decoded both ways the input arrives:
 //! from stored bytes (replay) and through the DDS reader's in-place body decoder (live).
+//! The same for `sensor_msgs/JointState` input through the position estimator.
 //! The one exception is the pipeline's own `/diagnostics` message, at most once per second of
 //! stamp time, whose text is formatted anew: samples that emit it are excluded and counted.
 
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::sync::atomic::{AtomicUsize, Ordering};
 
-use hodyn::config::HodynConfig;
+use hodyn::config::{HodynConfig, InputType, ParameterValue};
 use hodyn::driver::{Driver, Sink};
 use hodyn::dynamics::{Model, ModelConfig};
 use hodyn::msgs::builtin_interfaces::msg::Time;
 use hodyn::msgs::cdr::InPlaceBody;
 use hodyn::msgs::hodyn_msgs::msg::JointAccelerations;
+use hodyn::msgs::sensor_msgs::msg::JointState;
 use hodyn::msgs::std_msgs::msg::Header;
 use hodyn::pipeline::{OutputKind, Pipeline};
 use serde::de::DeserializeSeed;
@@ -39,6 +41,9 @@ unsafe impl GlobalAlloc for Counting {
 
 #[global_allocator]
 static GLOBAL: Counting = Counting;
+
+/// The counter is global: the tests take turns.
+static SERIAL: std::sync::Mutex<()> = std::sync::Mutex::new(());
 
 /// As the live sink: takes the bytes by swapping in its own buffer, "publishes" them (here:
 /// checks the encapsulation header and counts), and notes a diagnostics output.
@@ -134,6 +139,7 @@ fn new_sink() -> PublishLike {
 
 #[test]
 fn the_sample_path_allocates_nothing_after_warm_up() {
+    let _turn = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
     let model = model();
     let joints = model.joint_names().to_vec();
     let inputs = samples(&joints);
@@ -174,5 +180,84 @@ fn the_sample_path_allocates_nothing_after_warm_up() {
     });
     assert_eq!(allocations, 0, "allocations on the live decoding path");
     // Live equals replay: the same outputs per kind.
+    assert_eq!(sink.per_kind, stored);
+}
+
+fn joint_state_samples(joints: &[String]) -> Vec<Vec<u8>> {
+    let step = std::f64::consts::TAU / 2f64.powi(20);
+    (0..WARM_UP + MEASURED)
+        .map(|i| {
+            let t = i as f64 * 1e-3;
+            let message = JointState {
+                header: Header {
+                    stamp: Time::from_nanos(1_700_000_000_000_000_000 + i as i64 * 1_000_000),
+                    frame_id: "base".into(),
+                },
+                name: joints.to_vec(),
+                position: (0..joints.len())
+                    .map(|j| {
+                        let q = (0.5 + 0.1 * j as f64) * (t * (1.0 + 0.3 * j as f64)).sin();
+                        (q / step).round() * step
+                    })
+                    .collect(),
+                velocity: Vec::new(),
+                effort: Vec::new(),
+            };
+            hodyn::msgs::encode_cdr(&message).unwrap()
+        })
+        .collect()
+}
+
+fn joint_states_config() -> HodynConfig {
+    let pairs = [
+        ("input.type", ParameterValue::String("joint_states".into())),
+        ("position.resolution_bits", ParameterValue::Integer(20)),
+    ];
+    HodynConfig::from_parameters(pairs.iter().map(|(n, v)| (*n, v))).unwrap()
+}
+
+/// The same on `sensor_msgs/JointState` encoder positions (the position estimator at its
+/// default lag, 157 samples at 1 kHz).
+#[test]
+fn the_joint_state_path_allocates_nothing_after_warm_up() {
+    let _turn = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
+    let model = model();
+    let joints = model.joint_names().to_vec();
+    let inputs = joint_state_samples(&joints);
+    let config = joint_states_config();
+
+    let mut pipeline = Pipeline::new(&config, Some(model.clone())).unwrap();
+    let mut driver = Driver::for_input(InputType::JointStates);
+    let mut sink = new_sink();
+    let (allocations, with_diagnostics) = measure(&inputs, &mut sink, |cdr, sink| {
+        driver.process_cdr(&mut pipeline, cdr, 0, sink).unwrap();
+    });
+    assert_eq!(allocations, 0, "allocations on the stored-bytes path");
+    assert!((9..=11).contains(&with_diagnostics), "{with_diagnostics}");
+    for kind in [
+        OutputKind::Derivatives,
+        OutputKind::Energies,
+        OutputKind::Torques,
+        OutputKind::JointState,
+        OutputKind::Segments,
+    ] {
+        // Outputs lag the input by the estimator's lag (157 samples).
+        assert!(sink.per_kind[kind.index()] >= MEASURED as u64, "{kind:?}");
+    }
+    let stored = sink.per_kind;
+
+    let mut pipeline = Pipeline::new(&config, Some(model)).unwrap();
+    let mut driver = Driver::for_input(InputType::JointStates);
+    let mut sink = new_sink();
+    let (allocations, _) = measure(&inputs, &mut sink, |cdr, sink| {
+        let mut body = cdr_encoding::CdrDeserializer::<byteorder::LittleEndian>::new(&cdr[4..]);
+        InPlaceBody(driver.joint_state_mut())
+            .deserialize(&mut body)
+            .unwrap();
+        driver
+            .process_decoded_at(&mut pipeline, Some(0), sink)
+            .unwrap();
+    });
+    assert_eq!(allocations, 0, "allocations on the live decoding path");
     assert_eq!(sink.per_kind, stored);
 }
