@@ -51,6 +51,9 @@ pub struct Counters {
     pub position_sigma: Vec<f64>,
     /// Joint states: the lag in samples, once the sample interval is known.
     pub lag_samples: usize,
+    /// Joint states: the largest innovation of an accepted sample, in standard deviations of
+    /// its prediction (how close valid data came to the outlier gate).
+    pub max_innovation_sigmas: f64,
 }
 
 impl Counters {
@@ -124,6 +127,10 @@ impl Counters {
                         .join(","),
                 ),
                 kv("lag_samples", self.lag_samples.to_string()),
+                kv(
+                    "max_innovation_sigmas",
+                    format!("{:.1}", self.max_innovation_sigmas),
+                ),
             ]);
         }
         values.extend([kv("joints", joints.join(",")), kv("mode", mode.to_owned())]);

@@ -99,16 +99,23 @@ impl PositionPath {
         Some((first.start_ns, last.start_ns + last.duration_ns))
     }
 
-    /// q … q''''' of every joint at `stamp_ns` from the emitted segment holding it (the newest
-    /// one where two meet); false outside them.
+    /// q … q''''' of every joint at `stamp_ns` from the emitted segment holding it (the one
+    /// ending there at a knot); false outside them.
     pub fn evaluate(&self, stamp_ns: i64, out: &mut [crate::spline::Derivatives]) -> bool {
         let Some(estimator) = &self.estimator else {
             return false;
         };
+        // At a knot, the segment that ends there: the outputs at knots come from it.
         let Some(span) = estimator
             .segments()
             .rev()
-            .find(|s| s.start_ns <= stamp_ns && stamp_ns <= s.start_ns + s.duration_ns)
+            .find(|s| s.start_ns < stamp_ns && stamp_ns <= s.start_ns + s.duration_ns)
+            .or_else(|| {
+                estimator
+                    .segments()
+                    .next()
+                    .filter(|s| s.start_ns == stamp_ns)
+            })
         else {
             return false;
         };
@@ -368,6 +375,7 @@ impl Pipeline {
             self.position_end_fit(path, out);
         }
         path.outliers_in_a_row = 0;
+        self.counters.max_innovation_sigmas = path.gate.max_ratio;
         self.position_push(path, sample, out)?;
         self.accepted_at(sample.stamp_ns, out);
         Ok(())
