@@ -225,3 +225,188 @@ fn accurate_on_encoder_data() {
         }
     }
 }
+
+/// Every kind of bad JointState is a named rejection, and the outputs equal those of the
+/// stream without it; untracked joints in another order change nothing either.
+#[test]
+fn bad_messages_are_named_rejections_that_change_nothing() {
+    let options = EncoderOptions {
+        rate_hz: 500.0,
+        ..EncoderOptions::default()
+    };
+    let clean = encoder_messages(Scenario::TwoTr, &options);
+    // The joints as a robot model would name them (without a model or `joints`, the first
+    // message's names are tracked, fingers included).
+    let joints = ParameterValue::StringArray(Scenario::TwoTr.joint_names());
+    let cfg = config(&[
+        ("joints", joints),
+        ("position.noise", s("1e-5")),
+        ("position.lag", s("0.1")),
+    ]);
+    let reference = run(&mut Pipeline::new(&cfg, None).unwrap(), &clean);
+    // Spline-only: derivatives, joint state and a segment array per sample.
+    assert!(reference.len() > 2 * clean.len(), "{}", reference.len());
+
+    let names = clean[0].name.clone();
+    let mut dirty = Vec::new();
+    let mut expected: Vec<(&str, u64)> = Vec::new();
+    let mut bad = |reason: &'static str, m: JointState, dirty: &mut Vec<JointState>| {
+        dirty.push(m);
+        match expected.iter_mut().find(|(r, _)| *r == reason) {
+            Some((_, n)) => *n += 1,
+            None => expected.push((reason, 1)),
+        }
+    };
+    for (i, m) in clean.iter().enumerate() {
+        // A robot's /joint_states: the tracked joints reordered among gripper fingers.
+        let mut shuffled = m.clone();
+        shuffled.name = vec![
+            "finger_1".into(),
+            names[2].clone(),
+            names[0].clone(),
+            "finger_2".into(),
+            names[1].clone(),
+        ];
+        shuffled.position = vec![0.01, m.position[2], m.position[0], f64::NAN, m.position[1]];
+        dirty.push(shuffled);
+        let t = m.header.stamp.as_nanos();
+        if i % 97 != 50 {
+            continue;
+        }
+        let with = |f: &dyn Fn(&mut JointState)| {
+            let mut copy = m.clone();
+            f(&mut copy);
+            copy.header.stamp = Time::from_nanos(t + 1);
+            copy
+        };
+        match (i / 97) % 9 {
+            0 => bad(
+                "non_finite",
+                with(&|c| c.position[1] = f64::NAN),
+                &mut dirty,
+            ),
+            1 => bad(
+                "duplicate_joint",
+                with(&|c| c.name[2] = c.name[0].clone()),
+                &mut dirty,
+            ),
+            2 => bad(
+                "array_length",
+                with(&|c| {
+                    c.position.pop();
+                }),
+                &mut dirty,
+            ),
+            3 => bad(
+                "missing_joint",
+                with(&|c| {
+                    c.name.remove(1);
+                    c.position.remove(1);
+                }),
+                &mut dirty,
+            ),
+            4 => bad(
+                "zero_stamp",
+                {
+                    let mut c = m.clone();
+                    c.header.stamp = Time::from_nanos(0);
+                    c
+                },
+                &mut dirty,
+            ),
+            5 => bad(
+                "stamp_not_increasing",
+                {
+                    let mut c = m.clone();
+                    c.header.stamp = Time::from_nanos(t - 1_000_000);
+                    c
+                },
+                &mut dirty,
+            ),
+            6 => bad("stamp_not_increasing", m.clone(), &mut dirty),
+            7 => bad(
+                "outlier",
+                with(&|c| c.position[0] = 100.0 * c.position[0] + 1.0),
+                &mut dirty,
+            ),
+            _ => bad("missing_field", with(&|c| c.position.clear()), &mut dirty),
+        }
+    }
+    assert!(expected.len() >= 8, "{expected:?}");
+    let mut pipeline = Pipeline::new(&cfg, None).unwrap();
+    let outputs = run(&mut pipeline, &dirty);
+    assert_eq!(outputs.len(), reference.len());
+    assert!(
+        outputs == reference,
+        "outputs differ from the clean stream's"
+    );
+    let counters = pipeline.counters();
+    for (reason, n) in &expected {
+        assert_eq!(counters.rejected_by(reason), *n, "{reason}");
+    }
+    assert_eq!(
+        counters.rejected_total(),
+        expected.iter().map(|(_, n)| n).sum::<u64>()
+    );
+    assert_eq!(counters.accepted, clean.len() as u64);
+    assert_eq!(counters.ignored_joints, 2);
+    // The fingers are noticed once.
+    let notice = pipeline.take_notice().map(|n| n.to_string());
+    assert!(
+        notice
+            .as_deref()
+            .is_some_and(|n| n.contains("finger_1, finger_2")),
+        "{notice:?}"
+    );
+    assert_eq!(pipeline.take_notice(), None);
+}
+
+/// How close valid data comes to the outlier gate: the largest innovation of accepted samples
+/// in standard deviations of their prediction, over every synthetic motion at 16 and 20 bits,
+/// 30 Hz … 1 kHz, with velocities and jitter. The sudden stop's snap steps reach ~900 σ at 20
+/// bits (the model expects white jerk, not a step in snap): the gate (10⁴ σ) keeps a factor 10.
+#[test]
+fn valid_motions_stay_far_inside_the_outlier_gate() {
+    let mut largest = 0.0f64;
+    for scenario in [
+        Scenario::FanucRotation,
+        Scenario::FanucSuddenStop,
+        Scenario::TwoTr,
+    ] {
+        for (bits, rate_hz, velocity_noise, jitter) in [
+            (20, 1000.0, None, 0.0),
+            (20, 1000.0, None, 0.2),
+            (16, 1000.0, None, 0.2),
+            (20, 100.0, None, 0.0),
+            (16, 30.0, None, 0.0),
+            (20, 1000.0, Some(1e-3), 0.2),
+        ] {
+            let options = EncoderOptions {
+                rate_hz,
+                resolution_bits: bits,
+                velocity_noise,
+                jitter,
+            };
+            let messages = encoder_messages(scenario, &options);
+            let cfg = config(&[(
+                "position.resolution_bits",
+                ParameterValue::Integer(bits.into()),
+            )]);
+            let mut pipeline = Pipeline::new(&cfg, None).unwrap();
+            let mut out = Vec::new();
+            for m in &messages {
+                pipeline.process_joint_state(m, None, &mut out).unwrap();
+            }
+            let c = pipeline.counters();
+            assert_eq!(c.rejected_total(), 0);
+            println!(
+                "{scenario:?} {bits} bit {rate_hz} Hz velocity {velocity_noise:?} jitter {jitter}: {:.1} σ",
+                c.max_innovation_sigmas
+            );
+            largest = largest.max(c.max_innovation_sigmas);
+        }
+    }
+    println!("largest: {largest:.1} σ");
+    assert!(largest > 0.5, "the gate saw no innovations: {largest}");
+    assert!(largest < 1000.0, "{largest} σ");
+}

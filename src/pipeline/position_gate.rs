@@ -7,11 +7,13 @@
 //! variance, [`crate::spline::position::model`]). For valid data from the model S would make
 //! |ν|/√S a standard normal, and k = 6 would do; real motions are not the model's white-jerk
 //! process (a sudden stop puts a jerk far beyond what Q_c expects into one sample), and the
-//! quantisation error is not Gaussian. So k is set from measurement: on every motion of
-//! `hodyn synth` through 16- and 20-bit encoders at 30 Hz … 1 kHz, with and without velocity
-//! and stamp jitter, the largest |ν|/√S seen is below 40 (tests/pipeline_joint_states.rs
-//! checks it); k = 1000 leaves a factor of 25 for harsher motions and still rejects a glitch
-//! of a few thousand encoder counts — a 100× position jump of any joint not near zero.
+//! quantisation error is not Gaussian. So k is set from measurement: over every motion of
+//! `hodyn synth` through 16- and 20-bit encoders at 30 Hz … 1 kHz, with and without velocities
+//! and stamp jitter, the largest |ν|/√S of valid samples is ~20 for the smooth motions and ~900
+//! for `fanuc-sudden-stop` at 20 bits, whose snap steps are far from white jerk
+//! (tests/pipeline_joint_states.rs prints and bounds it). k = 10⁴ keeps a factor 10 over that
+//! and still rejects any glitch beyond ~0.03 rad at 20 bits (~0.4 rad at 16): a 100× position
+//! jump of any joint not within a few mrad of zero.
 //!
 //! A joint that really jumps (a re-homed encoder, an angle wrapped by its driver) sends
 //! samples that agree with each other but not with the estimate: after [`OUTLIER_RESTART`] in
@@ -23,7 +25,7 @@ use crate::spline::position::PositionEstimator;
 use crate::spline::position::model::{process_noise, transition, vector};
 
 /// Gate width in standard deviations of the predicted measurement (see the module docs).
-pub const OUTLIER_SIGMAS: f64 = 1000.0;
+pub const OUTLIER_SIGMAS: f64 = 1e4;
 
 /// Consecutive outliers after which the estimate restarts at the latest.
 pub const OUTLIER_RESTART: usize = 3;
