@@ -16,17 +16,21 @@ fn repo() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR"))
 }
 
-/// (scenario, params file) from bags/manifest.txt.
-fn manifest() -> Vec<(String, String)> {
+/// (name, params file, `hodyn synth` arguments) from bags/manifest.txt; the arguments default
+/// to the name as the scenario.
+fn manifest() -> Vec<(String, String, Vec<String>)> {
     let text = std::fs::read_to_string(repo().join("bags/manifest.txt")).unwrap();
     text.lines()
         .filter(|l| !l.starts_with('#') && !l.trim().is_empty())
         .map(|l| {
             let mut parts = l.split_whitespace();
-            (
-                parts.next().unwrap().to_owned(),
-                parts.next().unwrap().to_owned(),
-            )
+            let name = parts.next().unwrap().to_owned();
+            let params = parts.next().unwrap().to_owned();
+            let mut synth: Vec<String> = parts.map(str::to_owned).collect();
+            if synth.is_empty() {
+                synth.push(name.clone());
+            }
+            (name, params, synth)
         })
         .collect()
 }
@@ -51,14 +55,17 @@ fn replay(input: &str, config: &str, out: &Path, extra: &[&str]) -> std::process
 #[test]
 fn bags_are_current_and_replay_to_their_expected_outputs() {
     let entries = manifest();
-    assert_eq!(entries.len(), 4);
+    assert_eq!(entries.len(), 6);
     let mut total_bytes = 0;
-    for (scenario, config) in &entries {
+    for (scenario, config, synth) in &entries {
         let input = format!("bags/{scenario}.mcap");
         let expected = format!("bags/{scenario}.expected.mcap");
         // The committed input is what synth writes now.
         let fresh = tmp(&format!("{scenario}.mcap"));
-        let done = hodyn(&["synth", scenario, "--out", fresh.to_str().unwrap()]);
+        let mut args = vec!["synth"];
+        args.extend(synth.iter().map(String::as_str));
+        args.extend(["--out", fresh.to_str().unwrap()]);
+        let done = hodyn(&args);
         assert!(
             done.status.success(),
             "{}",
@@ -405,4 +412,39 @@ fn noisy_bag_is_smoothed() {
         .map(|v| v.value.clone())
         .unwrap();
     assert!(mode.starts_with("smoothing auto"), "{mode}");
+}
+
+/// The encoder bag's expected output against the motion: 20-bit positions at 1 kHz through
+/// the position estimator (f_c 16 Hz, lag 160 ms), jerk and snap rms over the interior (more
+/// than 0.2 s from either end) relative to the peak.
+#[test]
+fn encoder_bag_follows_the_motion() {
+    let derivatives: Vec<JointHigherDerivatives> = read_topic(
+        "bags/fanuc-rotation-encoder.expected.mcap",
+        "/joint_higher_derivatives",
+    );
+    assert_eq!(derivatives.len(), 1701);
+    let scenario = Scenario::FanucRotation;
+    let mut errors = [0.0f64; 2];
+    let mut n = 0;
+    for d in &derivatives {
+        let t = (d.header.stamp.as_nanos() - hodyn::synth::START_STAMP_NS) as f64 * 1e-9;
+        if !(0.2..=1.5).contains(&t) {
+            continue;
+        }
+        let truth = scenario.motion(t);
+        errors[0] += (d.jerk[0] - truth[0][3]).powi(2);
+        errors[1] += (d.snap[0] - truth[0][4]).powi(2);
+        n += 1;
+    }
+    let peak = |k: usize| {
+        (0..=1000)
+            .map(|i| scenario.motion(1.7 * i as f64 / 1000.0)[0][k].abs())
+            .fold(0.0, f64::max)
+    };
+    let jerk = (errors[0] / n as f64).sqrt() / peak(3);
+    let snap = (errors[1] / n as f64).sqrt() / peak(4);
+    eprintln!("fanuc-rotation-encoder: jerk rms {jerk:.4}, snap rms {snap:.4} of peak");
+    assert!(jerk <= 0.015, "jerk {jerk}");
+    assert!(snap <= 0.10, "snap {snap}");
 }
