@@ -6,7 +6,7 @@
 
 mod cli_support;
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
 use cli_support::hodyn;
 use hodyn::bag::{BagReader, BagWriter, QosProfile};
@@ -21,7 +21,7 @@ fn tmp(name: &str) -> PathBuf {
     cli_support::tmp("replay-joint-states", name)
 }
 
-fn path(p: &PathBuf) -> &str {
+fn path(p: &Path) -> &str {
     p.to_str().unwrap()
 }
 
