@@ -526,8 +526,12 @@ impl Pipeline {
         let Some(estimator) = path.estimator.take() else {
             return;
         };
-        let skip = estimator.segments().len().saturating_sub(emitted);
-        for span in estimator.segments().skip(skip) {
+        let emitted = emitted.min(estimator.segments().len());
+        // From the newest end (the window's iterator skips forward one span at a time).
+        for age in (0..emitted).rev() {
+            let Some(span) = estimator.segments().rev().nth(age) else {
+                continue;
+            };
             let duration_s = span.duration_ns as f64 * 1e-9;
             let end_ns = span.start_ns + span.duration_ns;
             if self.grid_period_ns == 0 {
@@ -575,12 +579,14 @@ impl Pipeline {
         let mut array = self.spares.segments.pop().unwrap_or_default();
         array.segments.truncate(spans * joints);
         array.segments.resize_with(spans * joints, Default::default);
-        let skip = estimator.segments().len() - spans;
         let mut end_ns = 0;
-        for (age, span) in estimator.segments().skip(skip).enumerate() {
+        for (index, age) in (0..spans).rev().enumerate() {
+            let Some(span) = estimator.segments().rev().nth(age) else {
+                continue;
+            };
             let span = span_ref(&span);
             for (j, name) in self.joints.iter().enumerate() {
-                messages::fill_segment(&mut array.segments, age * joints + j, name, &span, j);
+                messages::fill_segment(&mut array.segments, index * joints + j, name, &span, j);
             }
             end_ns = span.start_ns + span.duration_ns;
         }
