@@ -410,3 +410,59 @@ fn valid_motions_stay_far_inside_the_outlier_gate() {
     assert!(largest > 0.5, "the gate saw no innovations: {largest}");
     assert!(largest < 1000.0, "{largest} σ");
 }
+
+/// Velocities only (an empty `position` array): the estimator measures velocities, the
+/// position is their integral; and zero stamps with `input.stamp_fallback` take the receive
+/// time, said once.
+#[test]
+fn velocity_only_and_the_stamp_fallback() {
+    let options = EncoderOptions {
+        velocity_noise: Some(1e-3),
+        ..EncoderOptions::default()
+    };
+    let mut messages = encoder_messages(Scenario::FanucRotation, &options);
+    for m in &mut messages {
+        m.position.clear();
+    }
+    let mut pipeline = Pipeline::new(&config(&[]), None).unwrap();
+    let mut out = Vec::new();
+    for m in &messages {
+        pipeline.process_joint_state(m, None, &mut out).unwrap();
+    }
+    pipeline.finish(&mut out);
+    let d = derivatives(&out);
+    assert_eq!(d.len(), messages.len());
+    // The velocity follows the motion's (σ 1e-3 rad/s noise, peak ~3.5 rad/s).
+    let start = hodyn::synth::START_STAMP_NS;
+    for (t, x) in d.iter().filter(|(t, _)| (t - start) % 100_000_000 == 0) {
+        let truth = Scenario::FanucRotation.motion((t - start) as f64 * 1e-9);
+        assert!((x[0][1] - truth[0][1]).abs() < 0.01, "at {t}: {:?}", x[0]);
+    }
+
+    let fallback = config(&[("input.stamp_fallback", ParameterValue::Bool(true))]);
+    let mut pipeline = Pipeline::new(&fallback, None).unwrap();
+    let mut out = Vec::new();
+    let clean = encoder_messages(Scenario::FanucRotation, &EncoderOptions::default());
+    for m in &clean[..100] {
+        let mut unstamped = m.clone();
+        unstamped.header.stamp = Time::from_nanos(0);
+        let received = m.header.stamp.as_nanos() as u64;
+        pipeline
+            .process_joint_state(&unstamped, Some(received), &mut out)
+            .unwrap();
+    }
+    assert_eq!(pipeline.counters().stamp_fallbacks, 100);
+    let notice = pipeline.take_notice().map(|n| n.to_string()).unwrap();
+    assert!(notice.contains("input.stamp_fallback"), "{notice}");
+    assert_eq!(pipeline.take_notice(), None);
+    // Without a receive time a zero stamp is still refused.
+    let mut unstamped = clean[100].clone();
+    unstamped.header.stamp = Time::from_nanos(0);
+    let refused = pipeline.process_joint_state(&unstamped, None, &mut out);
+    assert_eq!(refused.map_err(|r| r.reason()), Err("zero_stamp"));
+
+    // A pipeline configured for accelerations refuses a JointState by name.
+    let mut accelerations = Pipeline::new(&HodynConfig::default(), None).unwrap();
+    let refused = accelerations.process_joint_state(&clean[0], None, &mut out);
+    assert_eq!(refused.map_err(|r| r.reason()), Err("wrong_input_type"));
+}

@@ -409,9 +409,18 @@ fn every_bad_input_in_a_bag_is_counted_and_the_valid_outputs_equal_the_clean_str
         *want.entry((*reason).to_owned()).or_default() += 1;
     }
     assert_eq!(s.rejected, want, "{}", done.stderr);
-    // Every reason of the catalogue appears (the table in README lists them).
+    // Every reason of the catalogue appears (the table in README lists them). The JointState
+    // reasons cannot arise from JointAccelerations input: tests/pipeline_joint_states.rs
+    // exercises them (wrong_input_type: a core fed the other type, not reachable by replay).
+    let joint_state_only = [
+        "wrong_input_type",
+        "array_length",
+        "missing_field",
+        "zero_stamp",
+        "outlier",
+    ];
     for reason in Rejection::REASONS {
-        if reason != "fit_error" {
+        if reason != "fit_error" && !joint_state_only.contains(&reason) {
             assert!(want.contains_key(reason), "{reason} not exercised");
         }
     }
