@@ -53,6 +53,7 @@ mod messages;
 pub mod output;
 mod position;
 mod position_gate;
+mod position_query;
 mod sequence;
 mod services;
 pub mod validate;
