@@ -10,13 +10,13 @@ use ros2_client::{
 use super::dds::{self, EncodedCdr, NameResolver};
 use super::error::{NodeError, create_err};
 use super::input::InputSubscription;
-use crate::config::InputQos;
+use crate::config::{InputQos, InputType};
 use crate::msgs::hodyn_msgs::srv::{
     Evaluate_Request, Evaluate_Response, GetSegments_Request, GetSegments_Response, Reset_Request,
     Reset_Response,
 };
 use crate::msgs::std_msgs::msg::String as RosString;
-use crate::pipeline::output::{INPUT_TOPIC, INPUT_TYPE, ROBOT_DESCRIPTION_TOPIC};
+use crate::pipeline::output::ROBOT_DESCRIPTION_TOPIC;
 use crate::pipeline::{OutputKind, OutputQos};
 
 /// The DDS QoS of an output kind.
@@ -76,9 +76,15 @@ impl Entities<'_> {
             .map_err(create_err(format!("topic {}", self.resolver.resolve(name))))
     }
 
-    pub(super) fn input(&mut self, qos: InputQos) -> Result<InputSubscription, NodeError> {
+    /// The input reader on `topic` (`input.topic` or the type's default) for `input.type`.
+    pub(super) fn input(
+        &mut self,
+        topic: &str,
+        input_type: InputType,
+        qos: InputQos,
+    ) -> Result<InputSubscription, NodeError> {
         let qos = input_qos(qos);
-        let topic = self.topic(INPUT_TOPIC, INPUT_TYPE.type_name, &qos)?;
+        let topic = self.topic(topic, input_type.message_type(), &qos)?;
         self.node
             .create_subscription::<()>(&topic, Some(qos))
             .map_err(create_err("the input subscription"))

@@ -4,9 +4,11 @@
 //! `input.wait: spin` makes that thread poll instead of sleeping (lower latency, one core
 //! busy).
 //!
-//! The reader decodes each sample in place into one reused message under hodyn's CDR policy
+//! The reader decodes each sample in place into one reused message of the configured
+//! `input.type` (`JointAccelerations` or `sensor_msgs/JointState`) under hodyn's CDR policy
 //! ([`crate::msgs::cdr::InPlaceBody`]; RustDDS picks the byte order by the encapsulation
-//! header), so the per-sample path allocates nothing.
+//! header), so the per-sample path allocates nothing once the message's vectors have grown to
+//! the robot's joint count.
 
 use std::cell::RefCell;
 use std::sync::atomic::{AtomicBool, Ordering as AtomicOrdering};
@@ -20,9 +22,10 @@ use serde::de::{DeserializeSeed, Deserializer};
 use super::error::NodeError;
 use super::processing::{FromInput, Processing, lock};
 use super::timing::wall_clock_ns;
-use crate::config::InputWait;
+use crate::config::{InputType, InputWait};
 use crate::msgs::cdr::InPlaceBody;
 use crate::msgs::hodyn_msgs::msg::JointAccelerations;
+use crate::msgs::sensor_msgs::msg::JointState;
 
 /// The input subscription: samples are decoded by [`InPlaceSeed`], the value is `()`.
 pub(super) type InputSubscription = Subscription<()>;
@@ -61,10 +64,25 @@ impl InputPath {
     }
 }
 
+/// The input thread's message, of the node's `input.type`.
+pub(super) enum LiveSample {
+    Accelerations(JointAccelerations),
+    JointState(JointState),
+}
+
+impl LiveSample {
+    fn for_input(input_type: InputType) -> Self {
+        match input_type {
+            InputType::JointAccelerations => Self::Accelerations(JointAccelerations::default()),
+            InputType::JointStates => Self::JointState(JointState::default()),
+        }
+    }
+}
+
 /// Decodes a sample in place into the input thread's message (a seed must be `Clone`: the
 /// message sits in a `RefCell` the thread owns).
 #[derive(Clone, Copy)]
-struct InPlaceSeed<'a>(&'a RefCell<JointAccelerations>);
+struct InPlaceSeed<'a>(&'a RefCell<LiveSample>);
 
 impl<'de> DeserializeSeed<'de> for InPlaceSeed<'_> {
     type Value = ();
@@ -74,7 +92,10 @@ impl<'de> DeserializeSeed<'de> for InPlaceSeed<'_> {
             .0
             .try_borrow_mut()
             .map_err(|_| serde::de::Error::custom("the input message is in use"))?;
-        InPlaceBody(&mut *sample).deserialize(deserializer)
+        match &mut *sample {
+            LiveSample::Accelerations(m) => InPlaceBody(m).deserialize(deserializer),
+            LiveSample::JointState(m) => InPlaceBody(m).deserialize(deserializer),
+        }
     }
 }
 
@@ -91,6 +112,7 @@ const STOP_TOKEN: mio1::Token = mio1::Token(1);
 impl InputHandle {
     pub(super) fn start(
         path: InputPath,
+        input_type: InputType,
         mut input: InputSubscription,
         state: Arc<Mutex<Processing>>,
         to_node: tokio::sync::mpsc::UnboundedSender<FromInput>,
@@ -114,7 +136,8 @@ impl InputHandle {
         let thread = std::thread::Builder::new()
             .name("hodyn-input".into())
             .spawn(move || {
-                if let Err(e) = input_thread(&input, &mut poll, &state, &stop_flag, spin) {
+                let sample = RefCell::new(LiveSample::for_input(input_type));
+                if let Err(e) = input_thread(&input, &mut poll, &sample, &state, &stop_flag, spin) {
                     let _ = to_node.send(FromInput::Failed(e));
                 }
             })
@@ -141,12 +164,12 @@ impl InputHandle {
 fn input_thread(
     input: &InputSubscription,
     poll: &mut mio1::Poll,
+    sample: &RefCell<LiveSample>,
     state: &Mutex<Processing>,
     stop: &AtomicBool,
     spin: bool,
 ) -> Result<(), NodeError> {
     let mut events = mio1::Events::with_capacity(4);
-    let sample = RefCell::new(JointAccelerations::default());
     loop {
         // `take` drains the reader's notification before it looks, so a sample that arrives
         // after an empty take wakes the poll below.
@@ -154,7 +177,7 @@ fn input_thread(
             if stop.load(AtomicOrdering::Acquire) {
                 return Ok(());
             }
-            match input.take_seed(InPlaceSeed(&sample)) {
+            match input.take_seed(InPlaceSeed(sample)) {
                 Ok(Some(((), info))) => {
                     let started = Instant::now();
                     let started_wall_ns = wall_clock_ns();

@@ -33,7 +33,7 @@ use super::services::{UndecodableRequests, apply_change, serve};
 use super::startup::{ModelText, build_core, service_mapping, startup_model_text};
 use super::timing::StageSummary;
 use crate::bag::schema::QosProfile as BagQos;
-use crate::config::{InputQos, ParameterValue};
+use crate::config::{InputQos, InputType, ParameterValue};
 use crate::driver::bag_sink::bag_qos;
 use crate::msgs::diagnostic_msgs::msg::DiagnosticArray;
 use crate::msgs::hodyn_msgs::msg::{
@@ -41,7 +41,7 @@ use crate::msgs::hodyn_msgs::msg::{
     SegmentArray,
 };
 use crate::msgs::sensor_msgs::msg::JointState;
-use crate::pipeline::output::{INPUT_TOPIC, ROBOT_DESCRIPTION_TOPIC};
+use crate::pipeline::output::ROBOT_DESCRIPTION_TOPIC;
 use crate::pipeline::{Output, OutputKind};
 
 pub use super::error::NodeError;
@@ -88,6 +88,7 @@ fn start_recorder(
     node: &Node,
     path: &str,
     input_topic: &str,
+    input_type: InputType,
     input_qos: InputQos,
 ) -> Option<Recorder> {
     if path.is_empty() {
@@ -99,7 +100,12 @@ fn start_recorder(
         InputQos::SensorData => BagQos::SENSOR_DATA,
         InputQos::Reliable => BagQos::RELIABLE,
     };
-    rec.add_topic::<JointAccelerations>(input_topic, input_bag_qos);
+    match input_type {
+        InputType::JointAccelerations => {
+            rec.add_topic::<JointAccelerations>(input_topic, input_bag_qos)
+        }
+        InputType::JointStates => rec.add_topic::<JointState>(input_topic, input_bag_qos),
+    }
     for kind in OutputKind::ALL {
         let (topic, qos) = (kind.recorded_topic(), bag_qos(kind.spec().qos));
         match kind {
@@ -189,7 +195,7 @@ pub async fn run(
         node: &mut node,
         resolver: &resolver,
     };
-    let input = entities.input(config.input_qos)?;
+    let input = entities.input(config.input_topic(), config.input_type, config.input_qos)?;
     let writers = entities.outputs()?;
     let servers = entities.servers(mapping)?;
     // Without a model from the file or the parameter: the latched topic (whichever comes first:
@@ -199,21 +205,24 @@ pub async fn run(
         Some(_) => None,
     };
     let description_topic = resolver.resolve(ROBOT_DESCRIPTION_TOPIC);
-    let input_topic_name = resolver.resolve(INPUT_TOPIC);
+    let input_topic_name = resolver.resolve(config.input_topic());
     let recorder = start_recorder(
         &node,
         &config.record_path,
         &input_topic_name,
+        config.input_type,
         config.input_qos,
     );
     let input_path = InputPath::choose(config.input_wait);
+    let input_type = config.input_type;
 
     rosout!(
         node,
         LogLevel::Info,
-        "{} ready: input {} ({}, {}), services {} ({:?} mapping), domain {}",
+        "{} ready: input {} ({}, {}, {}), services {} ({:?} mapping), domain {}",
         resolver.node_fqn(),
         input_topic_name,
+        input_type.message_type(),
         match config.input_qos {
             InputQos::SensorData => "sensor_data",
             InputQos::Reliable => "reliable",
@@ -242,7 +251,8 @@ pub async fn run(
     if let Some(source) = model_source {
         rosout!(node, LogLevel::Info, "robot model from {source}");
     }
-    let input_handle = InputHandle::start(input_path, input, Arc::clone(&state), to_node)?;
+    let input_handle =
+        InputHandle::start(input_path, input_type, input, Arc::clone(&state), to_node)?;
 
     let mut shutdown = shutdown;
     let s = &servers;

@@ -8,12 +8,12 @@ use std::time::Instant;
 use ros2_client::log::LogLevel;
 
 use super::error::{DescriptionError, NodeError};
+use super::input::LiveSample;
 use super::live_sink::LiveSink;
 use super::startup::{ModelText, build_core};
 use super::timing::Stages;
-use crate::config::HodynConfig;
+use crate::config::{HodynConfig, InputType};
 use crate::driver::{Core, CoreFactory, Driver, model_from_urdf};
-use crate::msgs::hodyn_msgs::msg::JointAccelerations;
 
 /// What the input path tells the node's task.
 pub(super) enum FromInput {
@@ -40,6 +40,8 @@ pub(super) struct Processing {
     /// rate limit.
     deferred_rejections: u64,
     said_spline_only: bool,
+    /// The last sample's receive time, ns (a zero-stamped `JointState` is logged at it).
+    last_received_ns: u64,
     input_topic_name: String,
     to_node: tokio::sync::mpsc::UnboundedSender<FromInput>,
 }
@@ -62,18 +64,20 @@ impl Processing {
         input_topic_name: String,
         to_node: tokio::sync::mpsc::UnboundedSender<FromInput>,
     ) -> Self {
+        let driver = Driver::for_input(config.input_type);
         Self {
             core,
             config,
             model_text,
             factory,
-            driver: Driver::new(),
+            driver,
             sink,
             stages: Stages::new(),
             received: 0,
             rejected: 0,
             deferred_rejections: 0,
             said_spline_only: false,
+            last_received_ns: 0,
             input_topic_name,
             to_node,
         }
@@ -84,9 +88,21 @@ impl Processing {
         let _ = self.to_node.send(FromInput::Log(level, text));
     }
 
-    /// The last input's header stamp (its log time in the recording), ns.
+    /// The last input's log time in the recording, ns: its header stamp (a zero-stamped
+    /// `JointState`: its receive time, as the driver logs it).
     pub(super) fn last_input_log_ns(&self) -> u64 {
-        self.driver.sample().header.stamp.as_nanos().max(0) as u64
+        let stamp = match self.driver.input_type() {
+            InputType::JointAccelerations => &self.driver.sample().header.stamp,
+            InputType::JointStates => &self.driver.joint_state().header.stamp,
+        };
+        if stamp.sec == 0
+            && stamp.nanosec == 0
+            && self.driver.input_type() == InputType::JointStates
+        {
+            self.last_received_ns
+        } else {
+            stamp.as_nanos().max(0) as u64
+        }
     }
 
     /// The core, built on first use (spline-only when no model has arrived by then; a
@@ -146,10 +162,12 @@ impl Processing {
     }
 
     /// One input sample, decoded into `sample` (swapped with the driver's, so both buffers
-    /// are reused): the core, its outputs published, then recording and bookkeeping.
+    /// are reused): the core, its outputs published, then recording and bookkeeping. Its
+    /// receive time (DDS's, else the input thread's clock when it took the sample) stands in
+    /// for a zero `JointState` stamp when `input.stamp_fallback` allows it.
     pub(super) fn handle_sample(
         &mut self,
-        sample: &mut JointAccelerations,
+        sample: &mut LiveSample,
         info: &ros2_client::MessageInfo,
         started: Instant,
         started_wall_ns: i64,
@@ -159,9 +177,22 @@ impl Processing {
         let Some(core) = self.core.as_mut() else {
             return Ok(());
         };
-        std::mem::swap(self.driver.sample_mut(), sample);
-        let processed = self.driver.process_decoded(core.as_mut(), &mut self.sink);
+        match sample {
+            LiveSample::Accelerations(m) => std::mem::swap(self.driver.sample_mut(), m),
+            LiveSample::JointState(m) => std::mem::swap(self.driver.joint_state_mut(), m),
+        }
+        let received_ns = info
+            .received_timestamp()
+            .map(|t| t.to_nanos())
+            .filter(|&ns| ns > 0)
+            .unwrap_or(started_wall_ns)
+            .max(0) as u64;
+        self.last_received_ns = received_ns;
+        let processed =
+            self.driver
+                .process_decoded_at(core.as_mut(), Some(received_ns), &mut self.sink);
         let deferred = core.take_deferred_rejection();
+        let notice = core.take_notice();
         let processed_at = self.sink.processed_at.take().unwrap_or(started);
         let published_at = self.sink.published_at.take().unwrap_or(processed_at);
         let ns = |from: Instant, to: Instant| to.saturating_duration_since(from).as_nanos() as u64;
@@ -176,6 +207,11 @@ impl Processing {
         self.stages.rings[Stages::PUBLISH].push(ns(processed_at, published_at));
         if let Err(reason) = processed {
             self.count_rejection(&reason);
+        }
+        // One-time notices (untracked joints ignored, the stamp fallback used, ...).
+        if let Some(notice) = notice {
+            let text = format!("{}: {notice}", self.input_topic_name);
+            self.log(LogLevel::Warn, text);
         }
         if let Some(deferred) = deferred {
             self.deferred_rejections += 1;
