@@ -1,5 +1,7 @@
-//! `hodyn demo [--seconds N] [--robot fanuc|two-tr]`: the live node plus a simulated sensor
-//! (its own DDS participant) publishing a synthetic motion at real time, both on loopback only,
+//! `hodyn demo [--seconds N] [--robot fanuc|two-tr] [--input joint-accelerations|joint-states]`:
+//! the live node plus a simulated sensor (its own DDS participant) publishing a synthetic
+//! motion at real time — joint accelerations at the scenario's rate, or a robot's
+//! `sensor_msgs/JointState` at 1 kHz with 20-bit encoder positions — both on loopback only,
 //! with a one-line live status, a recording and a closing summary. Needs no ROS installation.
 
 use std::io::{IsTerminal, Write};
@@ -15,6 +17,7 @@ use hodyn::msgs::diagnostic_msgs::msg::DiagnosticArray;
 use hodyn::msgs::hodyn_msgs::msg::{
     AccelerationEnergies, HigherOrderTorques, JointAccelerations, JointHigherDerivatives,
 };
+use hodyn::msgs::sensor_msgs::msg::JointState;
 use hodyn::msgs::std_msgs::msg::Header;
 use hodyn::pipeline::OutputKind;
 use hodyn::ros::dds::{self, DdsEnvironment, DiscoveryRange};
@@ -35,6 +38,20 @@ pub enum DemoRobot {
     TwoTr,
 }
 
+/// What the simulated sensor publishes.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+pub enum DemoInput {
+    /// `hodyn_msgs/JointAccelerations` on `joint_accelerations`, at the scenario's rate.
+    JointAccelerations,
+    /// `sensor_msgs/JointState` on `/joint_states` at 1 kHz: positions of a 20-bit encoder
+    /// (as a robot's joint_state_broadcaster publishes them), fitted by the position estimator.
+    JointStates,
+}
+
+/// The joint-state sensor: rate and encoder resolution.
+const JOINT_STATE_RATE_HZ: f64 = 1000.0;
+const ENCODER_BITS: u32 = 20;
+
 /// Arguments of `hodyn demo`.
 #[derive(clap::Args, Debug)]
 #[command(after_help = "\
@@ -44,6 +61,7 @@ domain see /hodyn's topics). Ctrl-C ends it early, with the summary and a comple
 Examples:
   hodyn demo                                                  # 10 s, Fanuc arm, records demo.mcap
   hodyn demo --seconds 30 --robot two-tr --record two-tr-demo.mcap
+  hodyn demo --input joint-states                             # a robot's /joint_states, 1 kHz
   hodyn replay demo.mcap --config launch-configs/fanuc.params.yaml --out replay.mcap --expect demo.mcap")]
 pub struct DemoArgs {
     /// How long to run (wall clock).
@@ -53,6 +71,9 @@ pub struct DemoArgs {
     /// The simulated robot.
     #[arg(long, value_enum, default_value_t = DemoRobot::Fanuc)]
     pub robot: DemoRobot,
+    /// What the simulated sensor publishes.
+    #[arg(long, value_enum, default_value_t = DemoInput::JointAccelerations)]
+    pub input: DemoInput,
     /// Where to record inputs and outputs.
     #[arg(long, default_value = "demo.mcap", value_name = "FILE.mcap")]
     pub record: PathBuf,
@@ -188,11 +209,28 @@ pub fn run(args: DemoArgs) -> anyhow::Result<ExitCode> {
         .map(|s| s.acceleration.clone())
         .collect();
     let period_ns = synthesis.samples[1].stamp_ns - synthesis.samples[0].stamp_ns;
-    let period_s = match scenario {
+    let acceleration_period_s = match scenario {
         Scenario::TwoTr => 0.02,
         _ => synth::FANUC_DURATION_S / synth::FANUC_INTERVALS as f64,
     };
     let _ = period_ns;
+    let cycle_s = cycle.len() as f64 * acceleration_period_s;
+    let (period_s, input_parameters) = match args.input {
+        DemoInput::JointAccelerations => (acceleration_period_s, Vec::new()),
+        DemoInput::JointStates => (
+            1.0 / JOINT_STATE_RATE_HZ,
+            vec![
+                (
+                    "input.type".to_owned(),
+                    ParameterValue::String("joint_states".into()),
+                ),
+                (
+                    "position.resolution_bits".to_owned(),
+                    ParameterValue::Integer(i64::from(ENCODER_BITS)),
+                ),
+            ],
+        ),
+    };
 
     let runtime = tokio::runtime::Builder::new_multi_thread()
         .worker_threads(2)
@@ -202,11 +240,15 @@ pub fn run(args: DemoArgs) -> anyhow::Result<ExitCode> {
     let record = args.record.clone();
     let seconds = args.seconds;
     println!(
-        "hodyn demo: node /hodyn + simulated {} sensor at {:.0} Hz on loopback, ROS_DOMAIN_ID={}, \
+        "hodyn demo: node /hodyn + simulated {} {} at {:.0} Hz on loopback, ROS_DOMAIN_ID={}, \
          {seconds} s, recording {}",
         match args.robot {
             DemoRobot::Fanuc => "Fanuc (fanuc-rotation)",
             DemoRobot::TwoTr => "2TR",
+        },
+        match args.input {
+            DemoInput::JointAccelerations => "acceleration sensor",
+            DemoInput::JointStates => "joint states (20-bit encoders)",
         },
         1.0 / period_s,
         dds.domain_id,
@@ -219,7 +261,7 @@ pub fn run(args: DemoArgs) -> anyhow::Result<ExitCode> {
                 ros_args: RosArgs::default(),
                 config_files: Vec::new(),
                 dds,
-                extra_parameters: vec![
+                extra_parameters: [
                     (
                         "robot_description".to_owned(),
                         ParameterValue::String(urdf.to_owned()),
@@ -228,7 +270,10 @@ pub fn run(args: DemoArgs) -> anyhow::Result<ExitCode> {
                         "record.path".to_owned(),
                         ParameterValue::String(record.display().to_string()),
                     ),
-                ],
+                ]
+                .into_iter()
+                .chain(input_parameters)
+                .collect(),
             },
             hodyn::driver::pipeline_factory(),
             Box::pin(async move {
@@ -250,27 +295,16 @@ pub fn run(args: DemoArgs) -> anyhow::Result<ExitCode> {
         let sensor_spinner = tokio::spawn(spinner.spin());
         let watch = Watch::new(&mut sensor)?;
         let mut status = Status::default();
-        let qos = dds::sensor_data_qos();
-        let topic = sensor
-            .create_topic(
-                &Name::parse("/joint_accelerations").map_err(|e| anyhow::anyhow!("{e:?}"))?,
-                dds::message_type_name::<JointAccelerations>(),
-                &qos,
-            )
-            .map_err(|e| anyhow::anyhow!("sensor topic: {e:?}"))?;
-        let publisher = sensor
-            .create_publisher::<JointAccelerations>(&topic, Some(qos))
-            .map_err(|e| anyhow::anyhow!("sensor publisher: {e:?}"))?;
+        let publisher = SensorPublisher::new(&mut sensor, args.input)?;
         // Start once the node listens (bounded wait), so the run begins with the motion's start.
         // Each wait is short and made anew: ros2-client 0.12.1's wait_for_subscription can miss
         // its wake-up (tests/ros_discovery.rs), but it checks the match table when created
         // (get_subscription_count would log an error per call until the first match).
         let listening_by = Instant::now() + Duration::from_secs(5);
         while Instant::now() < listening_by {
-            let wait = publisher.wait_for_subscription(&sensor);
-            if tokio::time::timeout(Duration::from_millis(50), wait)
+            if publisher
+                .wait_for_subscription(&sensor, Duration::from_millis(50))
                 .await
-                .is_ok()
             {
                 break;
             }
@@ -294,17 +328,31 @@ pub fn run(args: DemoArgs) -> anyhow::Result<ExitCode> {
                 _ = &mut interrupted => break,
                 _ = ticker.tick() => {}
             }
-            let k = sent as usize;
-            let stamp_ns = synth::START_STAMP_NS + (sent as f64 * period_s * 1e9).round() as i64;
-            let msg = JointAccelerations {
-                header: Header {
-                    stamp: Time::from_nanos(stamp_ns),
-                    frame_id: String::new(),
-                },
-                name: joint_names.clone(),
-                acceleration: cycle[k % cycle.len()].clone(),
+            let t_s = sent as f64 * period_s;
+            let stamp_ns = synth::START_STAMP_NS + (t_s * 1e9).round() as i64;
+            let header = Header {
+                stamp: Time::from_nanos(stamp_ns),
+                frame_id: String::new(),
             };
-            if publisher.publish(msg).is_ok() {
+            let published = match &publisher {
+                SensorPublisher::Accelerations(p) => p
+                    .publish(JointAccelerations {
+                        header,
+                        name: joint_names.clone(),
+                        acceleration: cycle[sent as usize % cycle.len()].clone(),
+                    })
+                    .is_ok(),
+                SensorPublisher::JointStates(p) => p
+                    .publish(JointState {
+                        header,
+                        name: joint_names.clone(),
+                        position: encoder_positions(scenario, cycle_s, t_s),
+                        velocity: Vec::new(),
+                        effort: Vec::new(),
+                    })
+                    .is_ok(),
+            };
+            if published {
                 sent += 1;
             }
             if last_status.elapsed() >= status_every {
@@ -365,8 +413,83 @@ pub fn run(args: DemoArgs) -> anyhow::Result<ExitCode> {
             r.path.display(),
             r.path.display()
         );
+        if args.input == DemoInput::JointStates {
+            // Replay needs the node's settings: the model and the encoder.
+            println!(
+                "  (with --config FILE: a parameter file giving robot_description_file: {}, \
+                 input.type: joint_states and position.resolution_bits: {ENCODER_BITS})",
+                match args.robot {
+                    DemoRobot::Fanuc => "robots/fanuc_arm.urdf",
+                    DemoRobot::TwoTr => "robots/two_tr.urdf",
+                }
+            );
+        }
     }
     Ok(ExitCode::SUCCESS)
+}
+
+/// The simulated sensor's publisher, by `--input`.
+enum SensorPublisher {
+    Accelerations(ros2_client::Publisher<JointAccelerations>),
+    JointStates(ros2_client::Publisher<JointState>),
+}
+
+impl SensorPublisher {
+    fn new(sensor: &mut Node, input: DemoInput) -> anyhow::Result<Self> {
+        let qos = dds::sensor_data_qos();
+        let name = match input {
+            DemoInput::JointAccelerations => "/joint_accelerations",
+            DemoInput::JointStates => "/joint_states",
+        };
+        let name = Name::parse(name).map_err(|e| anyhow::anyhow!("{e:?}"))?;
+        let type_name = match input {
+            DemoInput::JointAccelerations => dds::message_type_name::<JointAccelerations>(),
+            DemoInput::JointStates => dds::message_type_name::<JointState>(),
+        };
+        let topic = sensor
+            .create_topic(&name, type_name, &qos)
+            .map_err(|e| anyhow::anyhow!("sensor topic: {e:?}"))?;
+        let failed = |e| anyhow::anyhow!("sensor publisher: {e:?}");
+        Ok(match input {
+            DemoInput::JointAccelerations => {
+                Self::Accelerations(sensor.create_publisher(&topic, Some(qos)).map_err(failed)?)
+            }
+            DemoInput::JointStates => {
+                Self::JointStates(sensor.create_publisher(&topic, Some(qos)).map_err(failed)?)
+            }
+        })
+    }
+
+    /// Whether the node's reader matched within `timeout`.
+    async fn wait_for_subscription(&self, sensor: &Node, timeout: Duration) -> bool {
+        match self {
+            Self::Accelerations(p) => {
+                tokio::time::timeout(timeout, p.wait_for_subscription(sensor))
+                    .await
+                    .is_ok()
+            }
+            Self::JointStates(p) => tokio::time::timeout(timeout, p.wait_for_subscription(sensor))
+                .await
+                .is_ok(),
+        }
+    }
+}
+
+/// The scenario's joint positions at `t_s`, the motion repeated every `cycle_s` from where the
+/// last repetition ended (so positions stay continuous), read by a 20-bit encoder.
+fn encoder_positions(scenario: Scenario, cycle_s: f64, t_s: f64) -> Vec<f64> {
+    let repetitions = (t_s / cycle_s).floor();
+    let (start, end) = (scenario.motion(0.0), scenario.motion(cycle_s));
+    let quantum = std::f64::consts::TAU / 2f64.powi(ENCODER_BITS as i32);
+    scenario
+        .motion(t_s - repetitions * cycle_s)
+        .iter()
+        .zip(start.iter().zip(&end))
+        .map(|(now, (first, last))| {
+            let q = now[0] + repetitions * (last[0] - first[0]);
+            (q / quantum).round() * quantum
+        })
+        .collect()
 }
 
 /// The largest |derivative `order`| of the scenario's first joint over one motion (dense scan).
