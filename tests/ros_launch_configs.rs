@@ -7,8 +7,8 @@
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
-use hodyn::config::ParameterValue;
 use hodyn::config::params_file;
+use hodyn::config::{HodynConfig, InputType, ParameterValue};
 use hodyn::ros::node::{model_from_urdf, startup_parameters};
 use hodyn::ros::params::{ParameterSet, is_known};
 use hodyn::ros::ros_args::RosArgs;
@@ -32,6 +32,18 @@ struct Launch {
     args: BTreeMap<String, Option<String>>,
     commands: Vec<(String, f64)>,
     includes: Vec<Include>,
+    /// Other ROS nodes (`<node>`, e.g. robot_state_publisher) next to hodyn.
+    nodes: Vec<OtherNode>,
+}
+
+/// A `<node>` element: package, executable, namespace, its `<param>`s and `<remap>`s.
+#[derive(Default, Debug)]
+struct OtherNode {
+    pkg: String,
+    exec: String,
+    namespace: Option<String>,
+    params: Vec<(String, String)>,
+    remaps: Vec<(String, String)>,
 }
 
 #[derive(Debug)]
@@ -54,6 +66,7 @@ fn parse_xml(path: &Path) -> Launch {
     let mut reader = quick_xml::Reader::from_str(&text);
     let mut launch = Launch::default();
     let mut in_include: Option<Include> = None;
+    let mut in_node: Option<OtherNode> = None;
     // Start delays of the open <timer> elements, innermost last (each the sum up to it).
     let mut timers: Vec<f64> = Vec::new();
     let mut saw_launch = false;
@@ -66,6 +79,10 @@ fn parse_xml(path: &Path) -> Launch {
             Event::Empty(e) => (Some(e.clone()), true),
             Event::End(e) if e.name().as_ref() == "include" => {
                 launch.includes.extend(in_include.take());
+                (None, false)
+            }
+            Event::End(e) if e.name().as_ref() == "node" => {
+                launch.nodes.extend(in_node.take());
                 (None, false)
             }
             Event::End(e) if e.name().as_ref() == "timer" => {
@@ -107,6 +124,31 @@ fn parse_xml(path: &Path) -> Launch {
                     .insert(attrs["name"].clone(), attrs.get("default").cloned());
             }
             "executable" => launch.commands.push((attrs["cmd"].clone(), delay_s)),
+            "node" => {
+                let node = OtherNode {
+                    pkg: attrs["pkg"].clone(),
+                    exec: attrs["exec"].clone(),
+                    namespace: attrs.get("namespace").cloned(),
+                    ..OtherNode::default()
+                };
+                if is_empty {
+                    launch.nodes.push(node);
+                } else {
+                    in_node = Some(node);
+                }
+            }
+            element @ ("param" | "remap") => {
+                let node = in_node
+                    .as_mut()
+                    .unwrap_or_else(|| panic!("{}: <{element}> outside a <node>", path.display()));
+                if element == "param" {
+                    node.params
+                        .push((attrs["name"].clone(), attrs["value"].clone()));
+                } else {
+                    node.remaps
+                        .push((attrs["from"].clone(), attrs["to"].clone()));
+                }
+            }
             "include" => {
                 let include = Include {
                     file: attrs["file"].clone(),
@@ -232,6 +274,51 @@ fn argument_values(launch: &Launch, overrides: &[(String, String)]) -> BTreeMap<
     vars
 }
 
+/// Checks one `hodyn serve` command line of a launch file (after substitution): valid
+/// arguments, known parameters with valid values, a robot model that builds. Returns the
+/// node's namespace and its configuration.
+fn serve_command(path: &Path, command: &str) -> (String, HodynConfig) {
+    let tokens: Vec<String> = command.split_whitespace().map(str::to_owned).collect();
+    assert_eq!(
+        tokens.first().map(String::as_str),
+        Some("hodyn"),
+        "{command}"
+    );
+    assert_eq!(
+        tokens.get(1).map(String::as_str),
+        Some("serve"),
+        "{command}"
+    );
+    let mut config_files = Vec::new();
+    let mut rest = Vec::new();
+    let mut iter = tokens[2..].iter();
+    while let Some(t) = iter.next() {
+        if t == "--config" {
+            config_files.push(PathBuf::from(iter.next().expect("--config FILE")));
+        } else {
+            rest.push(t.clone());
+        }
+    }
+    let (ros_args, leftover) =
+        RosArgs::parse(&rest).unwrap_or_else(|e| panic!("{}: {command}: {e}", path.display()));
+    assert!(leftover.is_empty(), "{command}: stray {leftover:?}");
+    for (name, _) in &ros_args.parameters {
+        assert!(
+            is_known(name),
+            "{}: unknown parameter {name}",
+            path.display()
+        );
+    }
+    let (resolver, values) = startup_parameters(&ros_args, &config_files, &[])
+        .unwrap_or_else(|e| panic!("{}: {command}: {e}", path.display()));
+    let (_, config) =
+        ParameterSet::new(&values).unwrap_or_else(|e| panic!("{}: {command}: {e}", path.display()));
+    let urdf = std::fs::read_to_string(&config.robot_description_file)
+        .unwrap_or_else(|e| panic!("{}: {}: {e}", path.display(), config.robot_description_file));
+    model_from_urdf(&urdf, &config).unwrap_or_else(|e| panic!("{}: model: {e}", path.display()));
+    (resolver.namespace().to_owned(), config)
+}
+
 /// Checks one launch file (recursively through includes) and returns the namespaces of the
 /// nodes it starts, each with its start delay in seconds (`delay_s`: that of the include).
 fn check_launch(path: &Path, overrides: &[(String, String)], delay_s: f64) -> Vec<(String, f64)> {
@@ -244,48 +331,8 @@ fn check_launch(path: &Path, overrides: &[(String, String)], delay_s: f64) -> Ve
     let vars = argument_values(&launch, overrides);
     let mut namespaces = Vec::new();
     for (command, command_delay_s) in &launch.commands {
-        let command = substitute(command, dir, &vars);
-        let tokens: Vec<String> = command.split_whitespace().map(str::to_owned).collect();
-        assert_eq!(
-            tokens.first().map(String::as_str),
-            Some("hodyn"),
-            "{command}"
-        );
-        assert_eq!(
-            tokens.get(1).map(String::as_str),
-            Some("serve"),
-            "{command}"
-        );
-        let mut config_files = Vec::new();
-        let mut rest = Vec::new();
-        let mut iter = tokens[2..].iter();
-        while let Some(t) = iter.next() {
-            if t == "--config" {
-                config_files.push(PathBuf::from(iter.next().expect("--config FILE")));
-            } else {
-                rest.push(t.clone());
-            }
-        }
-        let (ros_args, leftover) =
-            RosArgs::parse(&rest).unwrap_or_else(|e| panic!("{}: {command}: {e}", path.display()));
-        assert!(leftover.is_empty(), "{command}: stray {leftover:?}");
-        for (name, _) in &ros_args.parameters {
-            assert!(
-                is_known(name),
-                "{}: unknown parameter {name}",
-                path.display()
-            );
-        }
-        let (resolver, values) = startup_parameters(&ros_args, &config_files, &[])
-            .unwrap_or_else(|e| panic!("{}: {command}: {e}", path.display()));
-        let (_, config) = ParameterSet::new(&values)
-            .unwrap_or_else(|e| panic!("{}: {command}: {e}", path.display()));
-        let urdf = std::fs::read_to_string(&config.robot_description_file).unwrap_or_else(|e| {
-            panic!("{}: {}: {e}", path.display(), config.robot_description_file)
-        });
-        model_from_urdf(&urdf, &config)
-            .unwrap_or_else(|e| panic!("{}: model: {e}", path.display()));
-        namespaces.push((resolver.namespace().to_owned(), delay_s + command_delay_s));
+        let (namespace, _) = serve_command(path, &substitute(command, dir, &vars));
+        namespaces.push((namespace, delay_s + command_delay_s));
     }
     for include in &launch.includes {
         let file = PathBuf::from(substitute(&include.file, dir, &vars));
@@ -381,5 +428,64 @@ fn every_params_file_names_only_known_parameters() {
         }
         let pairs: Vec<(String, ParameterValue)> = values.into_iter().collect();
         ParameterSet::new(&pairs).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+    }
+}
+
+/// The launch for a robot as it is: hodyn reads the robot's `sensor_msgs/JointState` on the
+/// same topic as the robot_state_publisher it starts, in the same namespace, from the same URDF.
+#[test]
+fn joint_states_launch_runs_next_to_robot_state_publisher() {
+    let path = launch_dir().join("joint_states.launch.xml");
+    for (joint_states, expected_topic) in [
+        (None, "/joint_states"),
+        (Some("/panda/joint_states"), "/panda/joint_states"),
+    ] {
+        let overrides: Vec<(String, String)> = joint_states
+            .map(|t| vec![("joint_states".to_owned(), t.to_owned())])
+            .unwrap_or_default();
+        let launch = parse_xml(&path);
+        let vars = argument_values(&launch, &overrides);
+        let dir = path.parent().expect("dir");
+        assert_eq!(launch.commands.len(), 1, "{:?}", launch.commands);
+        let (namespace, config) =
+            serve_command(&path, &substitute(&launch.commands[0].0, dir, &vars));
+        assert_eq!(config.input_type, InputType::JointStates);
+        assert_eq!(config.input_topic(), expected_topic);
+
+        let [publisher] = launch.nodes.as_slice() else {
+            panic!("one robot_state_publisher: {:?}", launch.nodes)
+        };
+        assert_eq!(
+            (publisher.pkg.as_str(), publisher.exec.as_str()),
+            ("robot_state_publisher", "robot_state_publisher")
+        );
+        let publisher_namespace = substitute(
+            publisher.namespace.as_deref().expect("a namespace"),
+            dir,
+            &vars,
+        );
+        assert_eq!(format!("/{publisher_namespace}"), namespace);
+        let remaps: Vec<(String, String)> = publisher
+            .remaps
+            .iter()
+            .map(|(from, to)| (from.clone(), substitute(to, dir, &vars)))
+            .collect();
+        assert_eq!(
+            remaps,
+            vec![("joint_states".to_owned(), expected_topic.to_owned())]
+        );
+        // The description it publishes is the file hodyn reads ($(command …) is left as is).
+        let description = publisher
+            .params
+            .iter()
+            .find(|(name, _)| name == "robot_description")
+            .map(|(_, value)| value.replace("$(var urdf)", &vars["urdf"]));
+        assert_eq!(
+            description,
+            Some(format!(
+                "$(command 'cat {}')",
+                config.robot_description_file
+            ))
+        );
     }
 }
