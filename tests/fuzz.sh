@@ -30,7 +30,7 @@ export RUSTFLAGS="-Cpasses=sancov-module -Cllvm-args=-sanitizer-coverage-level=4
 -Cllvm-args=-simplifycfg-branch-fold-threshold=0 -Cllvm-args=-sanitizer-coverage-stack-depth"
 bin_dir=$CARGO_TARGET_DIR/$host/$profile
 
-all_targets=(cdr_decode urdf params_file fit_csv pipeline rcl_params)
+all_targets=(cdr_decode urdf params_file fit_csv pipeline rcl_params joint_states)
 read -r -a targets <<<"${HODYN_FUZZ_TARGETS:-${all_targets[*]}}"
 
 # Seeds besides fuzz/corpus/<target>: the sample files the project already has.
