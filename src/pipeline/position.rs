@@ -99,16 +99,23 @@ impl PositionPath {
         Some((first.start_ns, last.start_ns + last.duration_ns))
     }
 
-    /// q … q''''' of every joint at `stamp_ns` from the emitted segment holding it (the newest
-    /// one where two meet); false outside them.
+    /// q … q''''' of every joint at `stamp_ns` from the emitted segment holding it (the one
+    /// ending there at a knot); false outside them.
     pub fn evaluate(&self, stamp_ns: i64, out: &mut [crate::spline::Derivatives]) -> bool {
         let Some(estimator) = &self.estimator else {
             return false;
         };
+        // At a knot, the segment that ends there: the outputs at knots come from it.
         let Some(span) = estimator
             .segments()
             .rev()
-            .find(|s| s.start_ns <= stamp_ns && stamp_ns <= s.start_ns + s.duration_ns)
+            .find(|s| s.start_ns < stamp_ns && stamp_ns <= s.start_ns + s.duration_ns)
+            .or_else(|| {
+                estimator
+                    .segments()
+                    .next()
+                    .filter(|s| s.start_ns == stamp_ns)
+            })
         else {
             return false;
         };
@@ -368,6 +375,7 @@ impl Pipeline {
             self.position_end_fit(path, out);
         }
         path.outliers_in_a_row = 0;
+        self.counters.max_innovation_sigmas = path.gate.max_ratio;
         self.position_push(path, sample, out)?;
         self.accepted_at(sample.stamp_ns, out);
         Ok(())
@@ -518,8 +526,12 @@ impl Pipeline {
         let Some(estimator) = path.estimator.take() else {
             return;
         };
-        let skip = estimator.segments().len().saturating_sub(emitted);
-        for span in estimator.segments().skip(skip) {
+        let emitted = emitted.min(estimator.segments().len());
+        // From the newest end (the window's iterator skips forward one span at a time).
+        for age in (0..emitted).rev() {
+            let Some(span) = estimator.segments().rev().nth(age) else {
+                continue;
+            };
             let duration_s = span.duration_ns as f64 * 1e-9;
             let end_ns = span.start_ns + span.duration_ns;
             if self.grid_period_ns == 0 {
@@ -567,12 +579,14 @@ impl Pipeline {
         let mut array = self.spares.segments.pop().unwrap_or_default();
         array.segments.truncate(spans * joints);
         array.segments.resize_with(spans * joints, Default::default);
-        let skip = estimator.segments().len() - spans;
         let mut end_ns = 0;
-        for (age, span) in estimator.segments().skip(skip).enumerate() {
+        for (index, age) in (0..spans).rev().enumerate() {
+            let Some(span) = estimator.segments().rev().nth(age) else {
+                continue;
+            };
             let span = span_ref(&span);
             for (j, name) in self.joints.iter().enumerate() {
-                messages::fill_segment(&mut array.segments, age * joints + j, name, &span, j);
+                messages::fill_segment(&mut array.segments, index * joints + j, name, &span, j);
             }
             end_ns = span.start_ns + span.duration_ns;
         }
