@@ -28,7 +28,8 @@ def manifest() -> list[tuple[str, str]]:
     for line in (BAGS / "manifest.txt").read_text().splitlines():
         if line.startswith("#") or not line.strip():
             continue
-        scenario, params = line.split()
+        # name, params file, then (optionally) the hodyn synth arguments that make the bag.
+        scenario, params = line.split()[:2]
         entries.append((scenario, params))
     return entries
 
@@ -162,16 +163,19 @@ def test_bags_decode_identically_in_mcap_and_rosbags(hodyn_bin, tmp_path, scenar
     assert fresh.read_bytes() == (BAGS / f"{scenario}.expected.mcap").read_bytes()
     check_against(BAGS / f"{scenario}.expected.mcap", expected)
     check_against(fresh, expected)
-    # The input bag holds exactly the replay's input messages.
-    inputs = [e for e in expected if e["type"] == "hodyn_msgs/msg/JointAccelerations"]
+    outputs = {
+        "/joint_higher_derivatives", "/acceleration_energies", "/higher_order_torques",
+        "/estimated_joint_states", "/segments", "/diagnostics",
+    }
+    # The input bag holds exactly the replay's input messages (JointAccelerations or a robot's
+    # JointState: whatever is not on an output topic).
+    inputs = [e for e in expected if e["topic"] not in outputs]
     assert inputs
+    assert {e["type"] for e in inputs} <= {"hodyn_msgs/msg/JointAccelerations", "sensor_msgs/msg/JointState"}
     check_against(BAGS / f"{scenario}.mcap", inputs)
     # Outputs exist for every kind the config implies (a robot model in every manifest entry).
     kinds = {e["topic"] for e in expected}
-    assert {
-        "/joint_higher_derivatives", "/acceleration_energies", "/higher_order_torques",
-        "/estimated_joint_states", "/segments", "/diagnostics",
-    } <= kinds
+    assert outputs <= kinds
 
 
 def test_recovered_truncated_replay_opens_in_both_readers(hodyn_bin, tmp_path):
