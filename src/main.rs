@@ -112,27 +112,12 @@ fn main() -> ExitCode {
     match result {
         Ok(code) => code,
         Err(err) => {
-            eprintln!("hodyn: error: {}", error_line(&err));
+            // `{:#}`: the error and its causes on one line, `a: b: c`. Library errors either
+            // quote their cause or chain it as `source()`, never both, so each cause is said once.
+            eprintln!("hodyn: error: {err:#}");
             ExitCode::from(2)
         }
     }
-}
-
-/// The error and its causes on one line, `a: b: c`, without repeating a cause that an outer
-/// message already quotes (many library errors embed their source in their own text).
-fn error_line(err: &anyhow::Error) -> String {
-    let mut line = String::new();
-    for cause in err.chain() {
-        let text = cause.to_string();
-        if line.contains(&text) {
-            continue;
-        }
-        if !line.is_empty() {
-            line.push_str(": ");
-        }
-        line.push_str(&text);
-    }
-    line
 }
 
 /// Help and version go to stdout as clap prints them; a usage error becomes one line on

@@ -231,6 +231,18 @@ fn compression_names_parse() {
     let err = "gzip".parse::<Compression>().unwrap_err();
     assert!(err.to_string().contains("gzip"), "{err}");
     assert_eq!(
+        "zstd:-10".parse::<Compression>().unwrap(),
+        Compression::Zstd { level: -10 }
+    );
+    assert_eq!(
+        "zstd:3".parse::<Compression>().unwrap(),
+        Compression::Zstd { level: 3 }
+    );
+    for bad in ["zstd:", "zstd:23", "zstd:fast", "zstd:-131073", "lz4:1"] {
+        let err = bad.parse::<Compression>().unwrap_err();
+        assert!(err.to_string().contains(bad), "{err}");
+    }
+    assert_eq!(
         WriteOptions::default().chunk_size_bytes,
         hodyn::bag::writer::CHUNK_SIZE_BYTES
     );

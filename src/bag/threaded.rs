@@ -320,7 +320,27 @@ impl<W: Write + Seek + Send + 'static> ThreadedBagWriter<W> {
         let Some(index) = self.topic_index(topic) else {
             return Err(BagError::UnknownTopic(topic.to_string()));
         };
-        self.append_message(index, stamp_ns, |bytes| {
+        self.write_cdr_numbered(index, cdr, stamp_ns)
+    }
+
+    /// The number of an added topic, for [`write_cdr_numbered`](Self::write_cdr_numbered)
+    /// (numbers count topics in the order they were added, from 0).
+    pub fn topic_number(&self, topic: &str) -> Option<usize> {
+        self.topic_index(topic)
+    }
+
+    /// [`write_cdr`](Self::write_cdr) on the topic numbered `number` by
+    /// [`topic_number`](Self::topic_number), without looking the name up per message.
+    pub fn write_cdr_numbered(
+        &mut self,
+        number: usize,
+        cdr: &[u8],
+        stamp_ns: u64,
+    ) -> Result<(), BagError> {
+        if number >= self.topics.len() {
+            return Err(BagError::UnknownTopic(format!("number {number}")));
+        }
+        self.append_message(number, stamp_ns, |bytes| {
             bytes.extend_from_slice(cdr);
             Ok(())
         })

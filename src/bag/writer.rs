@@ -66,21 +66,32 @@ impl std::fmt::Display for Compression {
     }
 }
 
-/// A compression name that is not `zstd`, `lz4` or `none`.
+/// zstd's fastest and strongest levels (`ZSTD_minCLevel()`, `ZSTD_maxCLevel()` of zstd 1.5).
+pub const ZSTD_LEVELS: std::ops::RangeInclusive<i32> = -(1 << 17)..=22;
+
+/// A compression name that is not `zstd`, `zstd:LEVEL`, `lz4` or `none`.
 #[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
-#[error("unknown compression `{0}`: expected zstd, lz4 or none")]
+#[error(
+    "unknown compression `{0}`: expected zstd, zstd:LEVEL (an integer from -131072 to 22), \
+     lz4 or none"
+)]
 pub struct UnknownCompression(pub String);
 
 impl std::str::FromStr for Compression {
     type Err = UnknownCompression;
 
-    /// `zstd` (at [`ZSTD_LEVEL`]), `lz4` or `none`.
+    /// `zstd` (at [`ZSTD_LEVEL`]), `zstd:LEVEL` (any of [`ZSTD_LEVELS`]), `lz4` or `none`.
     fn from_str(text: &str) -> Result<Self, Self::Err> {
         match text {
             "zstd" => Ok(Self::DEFAULT),
             "lz4" => Ok(Self::Lz4),
             "none" => Ok(Self::None),
-            other => Err(UnknownCompression(other.to_string())),
+            other => other
+                .strip_prefix("zstd:")
+                .and_then(|level| level.parse::<i32>().ok())
+                .filter(|level| ZSTD_LEVELS.contains(level))
+                .map(|level| Self::Zstd { level })
+                .ok_or_else(|| UnknownCompression(other.to_string())),
         }
     }
 }
@@ -127,6 +138,8 @@ impl WriteOptions {
 }
 
 struct Topic {
+    /// For error messages.
+    name: String,
     channel_id: u16,
     type_name: String,
     next_sequence: u32,
@@ -137,7 +150,10 @@ struct Topic {
 /// be killed, and [`finish`](Self::finish).
 pub struct BagWriter<W: Write + Seek> {
     mcap: mcap::Writer<W>,
-    topics: BTreeMap<String, Topic>,
+    /// Topics in order of registration (the writer thread names them by this number).
+    topics: Vec<Topic>,
+    /// Topic name → its number in `topics`.
+    topic_numbers: BTreeMap<String, usize>,
     /// Reused CDR buffer: writing a message allocates nothing once it has grown.
     payload: Vec<u8>,
     messages_written: u64,
@@ -192,7 +208,8 @@ impl<W: Write + Seek> BagWriter<W> {
         })?;
         Ok(Self {
             mcap,
-            topics: BTreeMap::new(),
+            topics: Vec::new(),
+            topic_numbers: BTreeMap::new(),
             payload: Vec::with_capacity(256),
             messages_written: 0,
             name,
@@ -211,7 +228,7 @@ impl<W: Write + Seek> BagWriter<W> {
         topic: &str,
         qos: &QosProfile,
     ) -> Result<(), BagError> {
-        self.register(&TopicSpec::of::<T>(topic, qos))
+        self.register(&TopicSpec::of::<T>(topic, qos)).map(drop)
     }
 
     /// Adds a topic whose type is known only by name, schema text and channel metadata (e.g.
@@ -224,17 +241,19 @@ impl<W: Write + Seek> BagWriter<W> {
         metadata: &BTreeMap<String, String>,
     ) -> Result<(), BagError> {
         self.register(&TopicSpec::raw(topic, type_name, schema_text, metadata))
+            .map(drop)
     }
 
     /// Adds a topic with the schema, encodings and metadata of a channel read from another
     /// file (e.g. to copy a recording's inputs into a replay's output).
     pub fn add_topic_like(&mut self, channel: &ChannelInfo) -> Result<(), BagError> {
-        self.register(&TopicSpec::like(channel))
+        self.register(&TopicSpec::like(channel)).map(drop)
     }
 
-    /// Adds schema and channel unless the topic exists. (Also called by the writer thread of
+    /// Adds schema and channel unless the topic exists; returns the topic's number for
+    /// [`write_cdr_numbered`](Self::write_cdr_numbered). (Also called by the writer thread of
     /// [`super::threaded`].)
-    pub(super) fn register(&mut self, spec: &TopicSpec) -> Result<(), BagError> {
+    pub(super) fn register(&mut self, spec: &TopicSpec) -> Result<usize, BagError> {
         let TopicSpec {
             topic,
             type_name,
@@ -244,9 +263,10 @@ impl<W: Write + Seek> BagWriter<W> {
         } = spec;
         let (topic, type_name) = (topic.as_str(), type_name.as_str());
         let schema = schema.as_ref().map(|(e, d)| (e.as_str(), d.as_slice()));
-        if let Some(existing) = self.topics.get(topic) {
+        if let Some(&number) = self.topic_numbers.get(topic) {
+            let existing = &self.topics[number];
             if existing.type_name == type_name {
-                return Ok(());
+                return Ok(number);
             }
             return Err(BagError::TopicTypeConflict {
                 topic: topic.to_string(),
@@ -265,15 +285,15 @@ impl<W: Write + Seek> BagWriter<W> {
             .mcap
             .add_channel(schema_id, topic, message_encoding, metadata)
             .map_err(self.mcap_error(format!("adding topic {topic}")))?;
-        self.topics.insert(
-            topic.to_string(),
-            Topic {
-                channel_id,
-                type_name: type_name.to_string(),
-                next_sequence: 1,
-            },
-        );
-        Ok(())
+        let number = self.topics.len();
+        self.topics.push(Topic {
+            name: topic.to_string(),
+            channel_id,
+            type_name: type_name.to_string(),
+            next_sequence: 1,
+        });
+        self.topic_numbers.insert(topic.to_string(), number);
+        Ok(number)
     }
 
     /// Writes `msg` on `topic` with log time = publish time = `stamp_ns` (nanoseconds since
@@ -286,10 +306,11 @@ impl<W: Write + Seek> BagWriter<W> {
         stamp_ns: u64,
     ) -> Result<(), BagError> {
         // One map lookup per message on the hot path (the topic exists after its first one).
-        let Some(entry) = self.topics.get_mut(topic) else {
+        let Some(&number) = self.topic_numbers.get(topic) else {
             self.add_topic::<T>(topic, &QosProfile::RELIABLE)?;
             return self.write(topic, msg, stamp_ns);
         };
+        let entry = &mut self.topics[number];
         if entry.type_name != T::TYPE_NAME {
             return Err(BagError::TopicTypeConflict {
                 topic: topic.to_string(),
@@ -302,24 +323,31 @@ impl<W: Write + Seek> BagWriter<W> {
             topic: topic.to_string(),
             cause,
         })?;
-        write_message(
-            &mut self.mcap,
-            &self.name,
-            entry,
-            topic,
-            &self.payload,
-            stamp_ns,
-        )?;
+        write_message(&mut self.mcap, &self.name, entry, &self.payload, stamp_ns)?;
         self.messages_written += 1;
         Ok(())
     }
 
     /// Writes an already encoded CDR payload (encapsulation header included) on an added topic.
     pub fn write_cdr(&mut self, topic: &str, cdr: &[u8], stamp_ns: u64) -> Result<(), BagError> {
-        let Some(entry) = self.topics.get_mut(topic) else {
+        let Some(&number) = self.topic_numbers.get(topic) else {
             return Err(BagError::UnknownTopic(topic.to_string()));
         };
-        write_message(&mut self.mcap, &self.name, entry, topic, cdr, stamp_ns)?;
+        self.write_cdr_numbered(number, cdr, stamp_ns)
+    }
+
+    /// [`write_cdr`](Self::write_cdr) on the topic numbered `number` by
+    /// [`register`](Self::register): the writer thread's path, without a lookup by name.
+    pub(super) fn write_cdr_numbered(
+        &mut self,
+        number: usize,
+        cdr: &[u8],
+        stamp_ns: u64,
+    ) -> Result<(), BagError> {
+        let Some(entry) = self.topics.get_mut(number) else {
+            return Err(BagError::UnknownTopic(format!("number {number}")));
+        };
+        write_message(&mut self.mcap, &self.name, entry, cdr, stamp_ns)?;
         self.messages_written += 1;
         Ok(())
     }
@@ -359,7 +387,6 @@ fn write_message<W: Write + Seek>(
     mcap: &mut mcap::Writer<W>,
     name: &str,
     entry: &mut Topic,
-    topic: &str,
     cdr: &[u8],
     stamp_ns: u64,
 ) -> Result<(), BagError> {
@@ -373,7 +400,7 @@ fn write_message<W: Write + Seek>(
     mcap.write_to_known_channel(&header, cdr)
         .map_err(|cause| BagError::Mcap {
             // (Formatted only on failure: the path is hot.)
-            context: format!("{name}: writing a message on {topic}"),
+            context: format!("{name}: writing a message on {}", entry.name),
             cause,
         })
 }

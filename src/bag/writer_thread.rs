@@ -83,8 +83,9 @@ pub(super) struct Thread<W: Write + Seek> {
     pub(super) writer: BagWriter<W>,
     pub(super) stats: Arc<WriterStats>,
     pub(super) flush_interval: Option<Duration>,
-    /// Topic names in order of registration (records name topics by number).
-    topic_names: Vec<String>,
+    /// The writer's number of each topic, in the caller's order of registration (records
+    /// name topics by the caller's number).
+    topic_numbers: Vec<usize>,
     last_flush: Instant,
     unflushed: bool,
     first_error: Option<BagError>,
@@ -102,7 +103,7 @@ impl<W: Write + Seek> Thread<W> {
             writer,
             stats,
             flush_interval,
-            topic_names: Vec::new(),
+            topic_numbers: Vec::new(),
             last_flush: Instant::now(),
             unflushed: false,
             first_error: None,
@@ -125,17 +126,18 @@ impl<W: Write + Seek> Thread<W> {
         for record in batch.records.drain(..) {
             match record {
                 Record::Topic(spec) => {
-                    self.writer.register(&spec)?;
-                    self.topic_names.push(spec.topic);
+                    let number = self.writer.register(&spec)?;
+                    self.topic_numbers.push(number);
                 }
                 Record::Message {
                     topic,
                     stamp_ns,
                     end,
                 } => {
-                    let name = &self.topic_names[topic as usize];
+                    // (The caller numbers only topics it has queued for registration.)
+                    let number = self.topic_numbers[topic as usize];
                     self.writer
-                        .write_cdr(name, &batch.bytes[start..end], stamp_ns)?;
+                        .write_cdr_numbered(number, &batch.bytes[start..end], stamp_ns)?;
                     self.stats.written.fetch_add(1, Ordering::Relaxed);
                     self.unflushed = true;
                     start = end;

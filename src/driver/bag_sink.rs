@@ -15,7 +15,10 @@ pub struct BagSink<W: Write + Seek + Send + 'static> {
     writer: ThreadedBagWriter<W>,
     /// The topic of the inputs that follow (declared by the caller).
     input_topic: String,
-    declared: [bool; OutputKind::ALL.len()],
+    /// The writer's number of `input_topic`, looked up at its first input.
+    input_number: Option<usize>,
+    /// The writer's number of each output kind's topic, once declared.
+    output_numbers: [Option<usize>; OutputKind::ALL.len()],
     error: Option<BagError>,
 }
 
@@ -31,7 +34,8 @@ impl<W: Write + Seek + Send + 'static> BagSink<W> {
         Self {
             writer,
             input_topic: String::new(),
-            declared: [false; OutputKind::ALL.len()],
+            input_number: None,
+            output_numbers: [None; OutputKind::ALL.len()],
             error: None,
         }
     }
@@ -46,6 +50,7 @@ impl<W: Write + Seek + Send + 'static> BagSink<W> {
         if self.input_topic != topic {
             self.input_topic.clear();
             self.input_topic.push_str(topic);
+            self.input_number = None;
         }
     }
 
@@ -68,16 +73,22 @@ impl<W: Write + Seek + Send + 'static> BagSink<W> {
         }
     }
 
-    fn declare(&mut self, kind: OutputKind) -> Result<(), BagError> {
+    /// Adds the output kind's topic; returns the writer's number of it.
+    fn declare(&mut self, kind: OutputKind) -> Result<usize, BagError> {
         let spec = kind.spec();
+        let topic = kind.recorded_topic();
         self.writer.add_topic_raw(
-            kind.recorded_topic(),
+            topic,
             spec.type_info.type_name,
             spec.type_info.schema_text,
             &channel_metadata_for(spec.type_info.type_hash, &bag_qos(spec.qos)),
         )?;
-        self.declared[kind.index()] = true;
-        Ok(())
+        let number = self
+            .writer
+            .topic_number(topic)
+            .ok_or_else(|| BagError::UnknownTopic(topic.to_string()))?;
+        self.output_numbers[kind.index()] = Some(number);
+        Ok(number)
     }
 }
 
@@ -87,23 +98,39 @@ impl<W: Write + Seek + Send + 'static> Sink for BagSink<W> {
     }
 
     fn input(&mut self, cdr: &[u8], log_time_ns: u64) {
-        if self.error.is_none() {
-            let result = self.writer.write_cdr(&self.input_topic, cdr, log_time_ns);
-            self.keep(result);
+        if self.error.is_some() {
+            return;
         }
+        // (The name is looked up once per input topic, not per message.)
+        let number = match self.input_number {
+            Some(number) => number,
+            None => match self.writer.topic_number(&self.input_topic) {
+                Some(number) => {
+                    self.input_number = Some(number);
+                    number
+                }
+                None => {
+                    let unknown = BagError::UnknownTopic(self.input_topic.clone());
+                    return self.keep(Err(unknown));
+                }
+            },
+        };
+        let result = self.writer.write_cdr_numbered(number, cdr, log_time_ns);
+        self.keep(result);
     }
 
     fn output(&mut self, kind: OutputKind, _stamp_ns: i64, log_time_ns: u64, cdr: &mut Vec<u8>) {
         if self.error.is_some() {
             return;
         }
-        if !self.declared[kind.index()] {
-            let declared = self.declare(kind);
-            self.keep(declared);
-        }
-        let result = self
-            .writer
-            .write_cdr(kind.recorded_topic(), cdr, log_time_ns);
+        let number = match self.output_numbers[kind.index()] {
+            Some(number) => number,
+            None => match self.declare(kind) {
+                Ok(number) => number,
+                Err(error) => return self.keep(Err(error)),
+            },
+        };
+        let result = self.writer.write_cdr_numbered(number, cdr, log_time_ns);
         self.keep(result);
     }
 }
