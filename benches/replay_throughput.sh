@@ -9,10 +9,13 @@
 #      PYTHON_SAMPLES (default 20 000) samples of the same bag (its own in-process rate: imports and
 #      start-up excluded, which favours it);
 #   4. the ratios.
-# COMPRESSIONS (default "zstd lz4 none") lists the output chunk compressions to time, each run
-# interleaved with the others so all see the same load. COMPARE=/path/to/other/hodyn adds that
-# binary's runs (default compression), for before/after figures of one run. Python:
-# tests/interop/.venv (made by tests/interop/setup.sh if missing).
+# COMPRESSIONS (default "zstd zstd:-10 lz4 none") lists the output chunk compressions to time
+# (`--compression` values), each run interleaved with the others so all see the same load.
+# COMPARE="LABEL=/path/to/other/hodyn ..." adds those binaries' runs (default compression), for
+# before/after figures of one run (a bare path is labelled "compare"). Each run writes a new
+# output file (the previous one is deleted first, untimed: truncating a large file costs the
+# kernel time that is not the replay's). Python: tests/interop/.venv (made by
+# tests/interop/setup.sh if missing).
 set -euo pipefail
 repo="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 cd "$repo"
@@ -44,6 +47,7 @@ EOF
 time_replay() {
     local binary="$1" config="$2" label="$3"
     shift 3
+    rm -f "$work/out.mcap"
     /usr/bin/time -f "%e" -o "$work/time.txt" \
         "$binary" replay "$input" --config "$config" --out "$work/out.mcap" "$@" \
         >/dev/null 2>"$work/stderr.txt" || { cat "$work/stderr.txt" >&2; exit 1; }
@@ -52,17 +56,24 @@ time_replay() {
 }
 median() { sort -g | awk '{ v[NR] = $1 } END { print (NR % 2) ? v[(NR + 1) / 2] : (v[NR / 2] + v[NR / 2 + 1]) / 2 }'; }
 
-compressions=(${COMPRESSIONS:-zstd lz4 none})
+compressions=(${COMPRESSIONS:-zstd zstd:-10 lz4 none})
 variants=()
 for c in "${compressions[@]}"; do variants+=("hodyn --compression $c"); done
-[ -n "${COMPARE:-}" ] && variants+=("compare")
+declare -A compare_binary
+for entry in ${COMPARE:-}; do
+    label="compare"
+    [[ "$entry" == *=* ]] && label="${entry%%=*}"
+    compare_binary["$label"]="${entry#*=}"
+    variants+=("$label")
+done
+load_start="$(cut -d' ' -f1-3 /proc/loadavg)"
 declare -A times
 for case in spline-only full-dynamics; do
     for ((run = 0; run < runs; run++)); do
         for variant in "${variants[@]}"; do
             label="$case-${variant// /_}"
-            if [ "$variant" = compare ]; then
-                t="$(time_replay "$COMPARE" "$work/$case.yaml" "$label")"
+            if [ -n "${compare_binary[$variant]:-}" ]; then
+                t="$(time_replay "${compare_binary[$variant]}" "$work/$case.yaml" "$label")"
             else
                 t="$(time_replay "$hodyn" "$work/$case.yaml" "$label" --compression "${variant##* }")"
             fi
@@ -75,7 +86,7 @@ python_line="$("$venv/bin/python" benches/replay_rosbags_scipy.py "$input" "$wor
 python_rate="$(sed -E 's/.*= ([0-9.]+) samples\/s.*/\1/' <<<"$python_line")"
 
 echo "input: $samples samples x 7 joints (mcap-ros2-support writer), $(stat -c %s "$input") B"
-echo "machine: $(nproc) CPUs, $(grep -m1 'model name' /proc/cpuinfo | cut -d: -f2 | sed 's/^ //'), load average $(cut -d' ' -f1-3 /proc/loadavg)"
+echo "machine: $(nproc) CPUs, $(grep -m1 'model name' /proc/cpuinfo | cut -d: -f2 | sed 's/^ //'), load average $load_start at the start, $(cut -d' ' -f1-3 /proc/loadavg) at the end"
 echo "$python_line"
 for case in spline-only full-dynamics; do
     for variant in "${variants[@]}"; do

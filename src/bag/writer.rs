@@ -161,18 +161,15 @@ pub struct BagWriter<W: Write + Seek> {
     name: String,
 }
 
+/// The file buffer of [`BagWriter::create`]: a compressed chunk (≤ 1 MiB uncompressed) goes to
+/// the file in one or two `write` calls instead of a hundred of `BufWriter`'s default 8 KiB.
+/// The bytes written do not depend on it.
+pub const FILE_BUFFER_BYTES: usize = 1 << 20;
+
 impl BagWriter<BufWriter<File>> {
     /// Creates (truncates) `path`.
     pub fn create(path: &Path) -> Result<Self, BagError> {
-        let file = File::create(path).map_err(|cause| BagError::Io {
-            path: PathBuf::from(path),
-            cause,
-        })?;
-        Self::with_name(
-            BufWriter::new(file),
-            path.display().to_string(),
-            &WriteOptions::default(),
-        )
+        Self::create_with(path, &WriteOptions::default())
     }
 
     /// Creates (truncates) `path`, writing with `options`.
@@ -181,7 +178,11 @@ impl BagWriter<BufWriter<File>> {
             path: PathBuf::from(path),
             cause,
         })?;
-        Self::with_name(BufWriter::new(file), path.display().to_string(), options)
+        Self::with_name(
+            BufWriter::with_capacity(FILE_BUFFER_BYTES, file),
+            path.display().to_string(),
+            options,
+        )
     }
 }
 
