@@ -8,7 +8,8 @@
 #   3. the same job written with rosbags + scipy (benches/replay_rosbags_scipy.py) on the first
 #      PYTHON_SAMPLES (default 20 000) samples of the same bag (its own in-process rate: imports and
 #      start-up excluded, which favours it);
-#   4. the ratios.
+#   4. the ratios, and the median CPU seconds of each case (user + system, all threads: the work
+#      done, which a loaded machine changes less than the wall time).
 # COMPRESSIONS (default "zstd zstd:-10 lz4 none") lists the output chunk compressions to time
 # (`--compression` values), each run interleaved with the others so all see the same load.
 # COMPARE="LABEL=/path/to/other/hodyn ..." adds those binaries' runs (default compression), for
@@ -43,16 +44,18 @@ cat >"$work/full-dynamics.yaml" <<EOF
     gravity: [0.0, 0.0, -9.81]
 EOF
 
-# Elapsed seconds of one whole `hodyn replay` process; its output size goes to $work/size-<label>.
+# Elapsed seconds of one whole `hodyn replay` process; its CPU seconds (user + system, all
+# threads) go to $work/cpu-<label> (appended), its output size to $work/size-<label>.
 time_replay() {
     local binary="$1" config="$2" label="$3"
     shift 3
     rm -f "$work/out.mcap"
-    /usr/bin/time -f "%e" -o "$work/time.txt" \
+    /usr/bin/time -f "%e %U %S" -o "$work/time.txt" \
         "$binary" replay "$input" --config "$config" --out "$work/out.mcap" "$@" \
         >/dev/null 2>"$work/stderr.txt" || { cat "$work/stderr.txt" >&2; exit 1; }
     stat -c %s "$work/out.mcap" >"$work/size-$label"
-    tail -n 1 "$work/time.txt"
+    tail -n 1 "$work/time.txt" | awk '{ print $2 + $3 }' >>"$work/cpu-$label"
+    tail -n 1 "$work/time.txt" | awk '{ print $1 }'
 }
 median() { sort -g | awk '{ v[NR] = $1 } END { print (NR % 2) ? v[(NR + 1) / 2] : (v[NR / 2] + v[NR / 2 + 1]) / 2 }'; }
 
@@ -93,8 +96,9 @@ for case in spline-only full-dynamics; do
         label="$case-${variant// /_}"
         # shellcheck disable=SC2086
         med="$(printf '%s\n' ${times["$case|$variant"]} | median)"
+        cpu="$(median <"$work/cpu-$label")"
         awk -v c="$case" -v l="$variant" -v s="$samples" -v m="$med" -v p="$python_rate" \
-            -v bytes="$(cat "$work/size-$label")" -v all="${times["$case|$variant"]}" \
-            'BEGIN { r = s / m; printf "%-14s %-26s median %6.3f s = %7.0f samples/s  %5.0fx rosbags+scipy  out %4.0f B/sample  runs: %s\n", c, l, m, r, r / p, bytes / s, all }'
+            -v bytes="$(cat "$work/size-$label")" -v all="${times["$case|$variant"]}" -v cpu="$cpu" \
+            'BEGIN { r = s / m; printf "%-14s %-26s median %6.3f s = %7.0f samples/s  %5.0fx rosbags+scipy  out %4.0f B/sample  CPU %5.2f s  runs: %s\n", c, l, m, r, r / p, bytes / s, cpu, all }'
     done
 done

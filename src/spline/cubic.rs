@@ -67,6 +67,17 @@ pub trait AccelerationSpline {
     fn reset(&mut self);
 }
 
+/// Rows `row` (mutable) and `other` (≠ `row`) of `len` values each of `values`.
+fn row_and_other(values: &mut [f64], row: usize, other: usize, len: usize) -> (&mut [f64], &[f64]) {
+    if row < other {
+        let (low, high) = values.split_at_mut(other);
+        (&mut low[row..row + len], &high[..len])
+    } else {
+        let (low, high) = values.split_at_mut(row);
+        (&mut high[..len], &low[other..other + len])
+    }
+}
+
 /// Settings of an [`InterpolatingSpline`].
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct CubicConfig {
@@ -319,8 +330,11 @@ impl AccelerationSpline for InterpolatingSpline {
             let (slot, above) = (self.slot(k), self.slot(k + 1));
             let c = self.c_prime[slot];
             let (row, row_above) = (slot * joints, above * joints);
-            for j in 0..joints {
-                self.snap[row + j] = self.d_prime[row + j] - c * self.snap[row_above + j];
+            // (Whole rows, zipped: no bounds check per joint on this per-push path.)
+            let (snaps, snaps_above) = row_and_other(&mut self.snap, row, row_above, joints);
+            let d_row = &self.d_prime[row..row + joints];
+            for ((m, &d), &m_above) in snaps.iter_mut().zip(d_row).zip(snaps_above) {
+                *m = d - c * m_above;
             }
         }
         if derived_first && self.settled == 0 {
@@ -366,10 +380,12 @@ impl AccelerationSpline for InterpolatingSpline {
         min_intervals(self.config.start, self.config.leading_edge) + 1
     }
 
+    #[inline]
     fn knot_count(&self) -> usize {
         self.knot_count
     }
 
+    #[inline]
     fn settled_count(&self) -> usize {
         self.settled
     }
@@ -378,15 +394,18 @@ impl AccelerationSpline for InterpolatingSpline {
         self.forced
     }
 
+    #[inline]
     fn spacing(&self, knot: usize) -> f64 {
         self.spacing[self.slot(knot)]
     }
 
+    #[inline]
     fn values_at(&self, knot: usize) -> &[f64] {
         let slot = self.slot(knot);
         &self.sample[slot * self.joints..(slot + 1) * self.joints]
     }
 
+    #[inline]
     fn snaps_at(&self, knot: usize) -> &[f64] {
         let slot = self.slot(knot);
         &self.snap[slot * self.joints..(slot + 1) * self.joints]

@@ -314,12 +314,14 @@ impl<S: AccelerationSpline> QuinticStream<S> {
             let h4_360 = h2 * h2 / 360.0;
             let (a0, a1) = (s.values_at(segment - 1), s.values_at(segment));
             let (m0, m1) = (s.snaps_at(segment - 1), s.snaps_at(segment));
-            for (j, d) in out.iter_mut().enumerate() {
+            // (Zipped rows: no bounds check per joint on this per-push path.)
+            let knots = a0.iter().zip(a1).zip(m0.iter().zip(m1));
+            for (d, ((&a0, &a1), (&m0, &m1))) in out.iter_mut().zip(knots) {
                 // q(h) − q(0) and q'(h) − q'(0) of the segment quintic
                 // (docs/design.md#the-acceleration-spline).
-                d[0] += d[1] * h + h2 * (2.0 * a0[j] + a1[j]) / 6.0
-                    - h4_360 * (8.0 * m0[j] + 7.0 * m1[j]);
-                d[1] += h * (a0[j] + a1[j]) / 2.0 - h3_24 * (m0[j] + m1[j]);
+                d[0] += d[1] * h + h2 * (2.0 * a0 + a1) / 6.0 - h4_360 * (8.0 * m0 + 7.0 * m1);
+                // (× 0.5 is ÷ 2 exactly, bit for bit, without a division.)
+                d[1] += h * (a0 + a1) * 0.5 - h3_24 * (m0 + m1);
             }
         }
         let newest = s.knot_count() - 1;
