@@ -70,7 +70,8 @@ pub struct ReplayArgs {
     /// Write every message of OUT as JSON lines to this file (debugging, interop tests).
     #[arg(long)]
     pub dump_json: Option<PathBuf>,
-    /// Chunk compression of OUT: zstd (its fast level, as rosbag2's `zstd_fast`), lz4 or none.
+    /// Chunk compression of OUT: zstd (its fast level, −5, as rosbag2's `zstd_fast`), zstd:LEVEL
+    /// (another zstd level, e.g. zstd:-10), lz4 or none.
     #[arg(long, default_value = "zstd", value_parser = parse_compression)]
     pub compression: Compression,
 }
