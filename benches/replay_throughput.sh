@@ -8,11 +8,15 @@
 #   3. the same job written with rosbags + scipy (benches/replay_rosbags_scipy.py) on the first
 #      PYTHON_SAMPLES (default 20 000) samples of the same bag (its own in-process rate: imports and
 #      start-up excluded, which favours it);
-#   4. the ratios.
-# COMPRESSIONS (default "zstd lz4 none") lists the output chunk compressions to time, each run
-# interleaved with the others so all see the same load. COMPARE=/path/to/other/hodyn adds that
-# binary's runs (default compression), for before/after figures of one run. Python:
-# tests/interop/.venv (made by tests/interop/setup.sh if missing).
+#   4. the ratios, and the median CPU seconds of each case (user + system, all threads: the work
+#      done, which a loaded machine changes less than the wall time).
+# COMPRESSIONS (default "zstd zstd:-10 lz4 none") lists the output chunk compressions to time
+# (`--compression` values), each run interleaved with the others so all see the same load.
+# COMPARE="LABEL=/path/to/other/hodyn ..." adds those binaries' runs (default compression), for
+# before/after figures of one run (a bare path is labelled "compare"). Each run writes a new
+# output file (the previous one is deleted first, untimed: truncating a large file costs the
+# kernel time that is not the replay's). Python: tests/interop/.venv (made by
+# tests/interop/setup.sh if missing).
 set -euo pipefail
 repo="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 cd "$repo"
@@ -40,29 +44,39 @@ cat >"$work/full-dynamics.yaml" <<EOF
     gravity: [0.0, 0.0, -9.81]
 EOF
 
-# Elapsed seconds of one whole `hodyn replay` process; its output size goes to $work/size-<label>.
+# Elapsed seconds of one whole `hodyn replay` process; its CPU seconds (user + system, all
+# threads) go to $work/cpu-<label> (appended), its output size to $work/size-<label>.
 time_replay() {
     local binary="$1" config="$2" label="$3"
     shift 3
-    /usr/bin/time -f "%e" -o "$work/time.txt" \
+    rm -f "$work/out.mcap"
+    /usr/bin/time -f "%e %U %S" -o "$work/time.txt" \
         "$binary" replay "$input" --config "$config" --out "$work/out.mcap" "$@" \
         >/dev/null 2>"$work/stderr.txt" || { cat "$work/stderr.txt" >&2; exit 1; }
     stat -c %s "$work/out.mcap" >"$work/size-$label"
-    tail -n 1 "$work/time.txt"
+    tail -n 1 "$work/time.txt" | awk '{ print $2 + $3 }' >>"$work/cpu-$label"
+    tail -n 1 "$work/time.txt" | awk '{ print $1 }'
 }
 median() { sort -g | awk '{ v[NR] = $1 } END { print (NR % 2) ? v[(NR + 1) / 2] : (v[NR / 2] + v[NR / 2 + 1]) / 2 }'; }
 
-compressions=(${COMPRESSIONS:-zstd lz4 none})
+compressions=(${COMPRESSIONS:-zstd zstd:-10 lz4 none})
 variants=()
 for c in "${compressions[@]}"; do variants+=("hodyn --compression $c"); done
-[ -n "${COMPARE:-}" ] && variants+=("compare")
+declare -A compare_binary
+for entry in ${COMPARE:-}; do
+    label="compare"
+    [[ "$entry" == *=* ]] && label="${entry%%=*}"
+    compare_binary["$label"]="${entry#*=}"
+    variants+=("$label")
+done
+load_start="$(cut -d' ' -f1-3 /proc/loadavg)"
 declare -A times
 for case in spline-only full-dynamics; do
     for ((run = 0; run < runs; run++)); do
         for variant in "${variants[@]}"; do
             label="$case-${variant// /_}"
-            if [ "$variant" = compare ]; then
-                t="$(time_replay "$COMPARE" "$work/$case.yaml" "$label")"
+            if [ -n "${compare_binary[$variant]:-}" ]; then
+                t="$(time_replay "${compare_binary[$variant]}" "$work/$case.yaml" "$label")"
             else
                 t="$(time_replay "$hodyn" "$work/$case.yaml" "$label" --compression "${variant##* }")"
             fi
@@ -75,15 +89,16 @@ python_line="$("$venv/bin/python" benches/replay_rosbags_scipy.py "$input" "$wor
 python_rate="$(sed -E 's/.*= ([0-9.]+) samples\/s.*/\1/' <<<"$python_line")"
 
 echo "input: $samples samples x 7 joints (mcap-ros2-support writer), $(stat -c %s "$input") B"
-echo "machine: $(nproc) CPUs, $(grep -m1 'model name' /proc/cpuinfo | cut -d: -f2 | sed 's/^ //'), load average $(cut -d' ' -f1-3 /proc/loadavg)"
+echo "machine: $(nproc) CPUs, $(grep -m1 'model name' /proc/cpuinfo | cut -d: -f2 | sed 's/^ //'), load average $load_start at the start, $(cut -d' ' -f1-3 /proc/loadavg) at the end"
 echo "$python_line"
 for case in spline-only full-dynamics; do
     for variant in "${variants[@]}"; do
         label="$case-${variant// /_}"
         # shellcheck disable=SC2086
         med="$(printf '%s\n' ${times["$case|$variant"]} | median)"
+        cpu="$(median <"$work/cpu-$label")"
         awk -v c="$case" -v l="$variant" -v s="$samples" -v m="$med" -v p="$python_rate" \
-            -v bytes="$(cat "$work/size-$label")" -v all="${times["$case|$variant"]}" \
-            'BEGIN { r = s / m; printf "%-14s %-26s median %6.3f s = %7.0f samples/s  %5.0fx rosbags+scipy  out %4.0f B/sample  runs: %s\n", c, l, m, r, r / p, bytes / s, all }'
+            -v bytes="$(cat "$work/size-$label")" -v all="${times["$case|$variant"]}" -v cpu="$cpu" \
+            'BEGIN { r = s / m; printf "%-14s %-26s median %6.3f s = %7.0f samples/s  %5.0fx rosbags+scipy  out %4.0f B/sample  CPU %5.2f s  runs: %s\n", c, l, m, r, r / p, bytes / s, cpu, all }'
     done
 done
