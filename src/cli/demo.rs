@@ -175,6 +175,13 @@ pub fn run(args: DemoArgs) -> anyhow::Result<ExitCode> {
     if !(args.seconds > 0.0 && args.seconds.is_finite()) {
         anyhow::bail!("--seconds {}: must be a positive number", args.seconds);
     }
+    if hodyn::ros::transport::Rmw::from_env()? != hodyn::ros::transport::Rmw::Dds {
+        anyhow::bail!(
+            "RMW_IMPLEMENTATION={}: the demo runs on DDS only for now (its simulated sensor is \
+             a DDS participant); `hodyn serve` runs on Zenoh (docs/zenoh.md)",
+            hodyn::ros::transport::Rmw::ZENOH_NAME
+        );
+    }
     let dds = demo_dds()?;
     let (scenario, urdf, joint_names) = match args.robot {
         // The Fanuc model's joint is `j3`; the scenario's single joint is that one.

@@ -1,15 +1,13 @@
-//! The node's DDS entities: the input subscription, one publisher per output kind (from the
-//! output table), the three hodyn services, the six parameter services and, without a model
-//! at start-up, the robot description subscription.
+//! The node's entities on its backend ([`super::transport`]): the input subscription, one
+//! publisher per output kind (from the output table), the three hodyn services, the six
+//! parameter services and, without a model at start-up, the robot description subscription.
 
 use ros2_client::rcl_interfaces as rcl;
-use ros2_client::{
-    Node, Publisher, QosProfile, Server, ServiceMapping, ServiceTypeName, Subscription,
-};
+use ros2_client::{QosProfile, ServiceMapping, ServiceTypeName};
 
 use super::dds::{self, EncodedCdr, NameResolver};
 use super::error::{NodeError, create_err};
-use super::input::InputSubscription;
+use super::transport::{Input, OutputWriter, RosNode, ServiceServer, TaskSubscription};
 use crate::config::InputQos;
 use crate::msgs::hodyn_msgs::srv::{
     Evaluate_Request, Evaluate_Response, GetSegments_Request, GetSegments_Response, Reset_Request,
@@ -39,66 +37,104 @@ pub fn input_qos(qos: InputQos) -> QosProfile {
 
 /// The servers of the node.
 pub(super) struct Servers {
-    pub(super) evaluate: Server<Evaluate_Request, Evaluate_Response>,
-    pub(super) get_segments: Server<GetSegments_Request, GetSegments_Response>,
-    pub(super) reset: Server<Reset_Request, Reset_Response>,
-    pub(super) list: Server<rcl::ListParametersRequest, rcl::ListParametersResponse>,
-    pub(super) get: Server<rcl::GetParametersRequest, rcl::GetParametersResponse>,
-    pub(super) types: Server<rcl::GetParameterTypesRequest, rcl::GetParameterTypesResponse>,
-    pub(super) set: Server<rcl::SetParametersRequest, rcl::SetParametersResponse>,
-    pub(super) set_atomic: Server<rcl::SetParametersRequest, rcl::SetParametersAtomicallyResponse>,
-    pub(super) describe: Server<rcl::DescribeParametersRequest, rcl::DescribeParametersResponse>,
+    pub(super) evaluate: ServiceServer<Evaluate_Request, Evaluate_Response>,
+    pub(super) get_segments: ServiceServer<GetSegments_Request, GetSegments_Response>,
+    pub(super) reset: ServiceServer<Reset_Request, Reset_Response>,
+    pub(super) list: ServiceServer<rcl::ListParametersRequest, rcl::ListParametersResponse>,
+    pub(super) get: ServiceServer<rcl::GetParametersRequest, rcl::GetParametersResponse>,
+    pub(super) types: ServiceServer<rcl::GetParameterTypesRequest, rcl::GetParameterTypesResponse>,
+    pub(super) set: ServiceServer<rcl::SetParametersRequest, rcl::SetParametersResponse>,
+    pub(super) set_atomic:
+        ServiceServer<rcl::SetParametersRequest, rcl::SetParametersAtomicallyResponse>,
+    pub(super) describe:
+        ServiceServer<rcl::DescribeParametersRequest, rcl::DescribeParametersResponse>,
 }
 
 /// Creates the entities on `node`, names resolved by `resolver`.
 pub(super) struct Entities<'a> {
-    pub(super) node: &'a mut Node,
+    pub(super) node: &'a mut RosNode,
     pub(super) resolver: &'a NameResolver,
 }
 
 impl Entities<'_> {
-    fn topic(
-        &mut self,
+    fn type_name(type_name: &str) -> ros2_client::MessageTypeName {
+        let mut parts = type_name.split('/');
+        let package = parts.next().unwrap_or_default();
+        let message = parts.next_back().unwrap_or_default();
+        ros2_client::MessageTypeName::new(package, message)
+    }
+
+    fn dds_topic(
+        node: &mut ros2_client::Node,
+        resolver: &NameResolver,
         name: &str,
         type_name: &str,
         qos: &QosProfile,
     ) -> Result<rustdds::Topic, NodeError> {
-        let resolved = self.resolver.ros_name(name)?;
-        let mut parts = type_name.split('/');
-        let package = parts.next().unwrap_or_default();
-        let message = parts.next_back().unwrap_or_default();
-        self.node
-            .create_topic(
-                &resolved,
-                ros2_client::MessageTypeName::new(package, message),
-                qos,
-            )
-            .map_err(create_err(format!("topic {}", self.resolver.resolve(name))))
+        let resolved = resolver.ros_name(name)?;
+        node.create_topic(&resolved, Self::type_name(type_name), qos)
+            .map_err(create_err(format!("topic {}", resolver.resolve(name))))
     }
 
-    pub(super) fn input(&mut self, qos: InputQos) -> Result<InputSubscription, NodeError> {
+    #[cfg(feature = "zenoh")]
+    fn zenoh_topic(
+        node: &super::zenoh_node::ZenohNode,
+        resolver: &NameResolver,
+        name: &str,
+        type_name: &str,
+        qos: &QosProfile,
+    ) -> Result<ros2_client::zenoh::Topic, NodeError> {
+        let resolved = resolver.ros_name(name)?;
+        Ok(node.topic(&resolved, Self::type_name(type_name), qos))
+    }
+
+    pub(super) fn input(&mut self, qos: InputQos) -> Result<Input, NodeError> {
         let qos = input_qos(qos);
-        let topic = self.topic(INPUT_TOPIC, INPUT_TYPE.type_name, &qos)?;
-        self.node
-            .create_subscription::<()>(&topic, Some(qos))
-            .map_err(create_err("the input subscription"))
+        let (name, type_name) = (INPUT_TOPIC, INPUT_TYPE.type_name);
+        let failed = create_err("the input subscription");
+        match &mut *self.node {
+            RosNode::Dds(node) => {
+                let topic = Self::dds_topic(node, self.resolver, name, type_name, &qos)?;
+                node.create_subscription::<()>(&topic, Some(qos))
+                    .map(Input::Dds)
+                    .map_err(failed)
+            }
+            #[cfg(feature = "zenoh")]
+            RosNode::Zenoh(node) => {
+                let topic = Self::zenoh_topic(node, self.resolver, name, type_name, &qos)?;
+                node.node
+                    .create_subscription(&topic, Some(qos))
+                    .map(Input::Zenoh)
+                    .map_err(failed)
+            }
+        }
     }
 
     /// One publisher per output kind, in table order.
-    pub(super) fn outputs(&mut self) -> Result<[Publisher<EncodedCdr>; 6], NodeError> {
+    pub(super) fn outputs(&mut self) -> Result<[OutputWriter; 6], NodeError> {
         let mut writers = Vec::with_capacity(OutputKind::ALL.len());
         for kind in OutputKind::ALL {
             let spec = kind.spec();
             let qos = output_qos(spec.qos);
-            let topic = self.topic(spec.topic, spec.type_info.type_name, &qos)?;
-            let publisher = self
-                .node
-                .create_publisher::<EncodedCdr>(&topic, Some(qos))
-                .map_err(create_err(format!(
-                    "publisher {}",
-                    self.resolver.resolve(spec.topic)
-                )))?;
-            writers.push(publisher);
+            let (name, type_name) = (spec.topic, spec.type_info.type_name);
+            let failed = create_err(format!("publisher {}", self.resolver.resolve(name)));
+            let writer = match &mut *self.node {
+                RosNode::Dds(node) => {
+                    let topic = Self::dds_topic(node, self.resolver, name, type_name, &qos)?;
+                    node.create_publisher::<EncodedCdr>(&topic, Some(qos))
+                        .map(OutputWriter::Dds)
+                        .map_err(failed)?
+                }
+                #[cfg(feature = "zenoh")]
+                RosNode::Zenoh(node) => {
+                    let topic = Self::zenoh_topic(node, self.resolver, name, type_name, &qos)?;
+                    node.node
+                        .create_publisher::<EncodedCdr>(&topic, Some(qos))
+                        .map(OutputWriter::Zenoh)
+                        .map_err(failed)?
+                }
+            };
+            writers.push(writer);
         }
         writers.try_into().map_err(|_| NodeError::Create {
             what: "the output publishers".into(),
@@ -112,24 +148,32 @@ impl Entities<'_> {
         name: &str,
         package: &str,
         service: &str,
-    ) -> Result<Server<Req, Resp>, NodeError>
+    ) -> Result<ServiceServer<Req, Resp>, NodeError>
     where
         Req: ros2_client::Message + Clone + 'static,
         Resp: ros2_client::Message + 'static,
     {
         let resolved = self.resolver.ros_name(name)?;
-        self.node
-            .create_server::<Req, Resp>(
-                mapping,
-                &resolved,
-                &ServiceTypeName::new(package, service),
-                super::qos::service_request_qos(),
-                dds::reliable_qos(),
-            )
-            .map_err(create_err(format!(
-                "service {}",
-                self.resolver.resolve(name)
-            )))
+        let service_type = ServiceTypeName::new(package, service);
+        let failed = create_err(format!("service {}", self.resolver.resolve(name)));
+        match &mut *self.node {
+            RosNode::Dds(node) => node
+                .create_server::<Req, Resp>(
+                    mapping,
+                    &resolved,
+                    &service_type,
+                    super::qos::service_request_qos(),
+                    dds::reliable_qos(),
+                )
+                .map(ServiceServer::Dds)
+                .map_err(failed),
+            #[cfg(feature = "zenoh")]
+            RosNode::Zenoh(node) => node
+                .node
+                .create_server::<Req, Resp>(&resolved, &service_type)
+                .map(ServiceServer::Zenoh)
+                .map_err(failed),
+        }
     }
 
     pub(super) fn servers(&mut self, mapping: ServiceMapping) -> Result<Servers, NodeError> {
@@ -152,19 +196,28 @@ impl Entities<'_> {
         })
     }
 
-    /// The latched robot description subscription.
-    pub(super) fn description(&mut self) -> Result<Subscription<RosString>, NodeError> {
+    /// The latched robot description subscription (on Zenoh without the transient-local
+    /// history for now: docs/zenoh.md).
+    pub(super) fn description(&mut self) -> Result<TaskSubscription<RosString>, NodeError> {
         let qos = dds::latched_qos();
-        let topic = self.topic(
-            ROBOT_DESCRIPTION_TOPIC,
-            <RosString as crate::msgs::RosMessage>::TYPE_NAME,
-            &qos,
-        )?;
-        self.node
-            .create_subscription::<RosString>(&topic, Some(qos))
-            .map_err(create_err(format!(
-                "the {} subscription",
-                self.resolver.resolve(ROBOT_DESCRIPTION_TOPIC)
-            )))
+        let name = ROBOT_DESCRIPTION_TOPIC;
+        let type_name = <RosString as crate::msgs::RosMessage>::TYPE_NAME;
+        let failed = create_err(format!("the {} subscription", self.resolver.resolve(name)));
+        match &mut *self.node {
+            RosNode::Dds(node) => {
+                let topic = Self::dds_topic(node, self.resolver, name, type_name, &qos)?;
+                node.create_subscription::<RosString>(&topic, Some(qos))
+                    .map(TaskSubscription::Dds)
+                    .map_err(failed)
+            }
+            #[cfg(feature = "zenoh")]
+            RosNode::Zenoh(node) => {
+                let topic = Self::zenoh_topic(node, self.resolver, name, type_name, &qos)?;
+                node.node
+                    .create_subscription::<RosString>(&topic, Some(qos))
+                    .map(TaskSubscription::Zenoh)
+                    .map_err(failed)
+            }
+        }
     }
 }

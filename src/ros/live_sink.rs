@@ -5,18 +5,17 @@
 use std::sync::Arc;
 use std::time::Instant;
 
-use ros2_client::Publisher;
-
 use super::dds::EncodedCdr;
 use super::recorder::Recorder;
+use super::transport::OutputWriter;
 use crate::driver::Sink;
 use crate::pipeline::{Output, OutputKind};
 
 /// The output publishers ([`OutputKind::index`] order) and the optional recording.
 pub(super) struct LiveSink {
-    pub(super) writers: [Publisher<EncodedCdr>; 6],
+    pub(super) writers: [OutputWriter; 6],
     /// The buffer published last; unique again once `publish` returned (RustDDS copies the
-    /// bytes), so it is reused.
+    /// bytes, and so does the Zenoh backend), so it is reused.
     scratch: Arc<Vec<u8>>,
     pub(super) recorder: Option<Recorder>,
     /// The input's topic in the recording (the resolved name).
@@ -33,7 +32,7 @@ pub(super) struct LiveSink {
 
 impl LiveSink {
     pub(super) fn new(
-        writers: [Publisher<EncodedCdr>; 6],
+        writers: [OutputWriter; 6],
         recorder: Option<Recorder>,
         input_topic: String,
     ) -> Self {

@@ -17,6 +17,9 @@ pub mod ros_args;
 mod services;
 pub mod startup;
 mod timing;
+pub mod transport;
+#[cfg(feature = "zenoh")]
+pub mod zenoh_node;
 
 pub use entities::{input_qos, output_qos};
 pub use timing::StageSummary;

@@ -1,4 +1,4 @@
-//! The live node: one DDS participant, the subscription to `joint_accelerations`, a publisher
+//! The live node: one DDS participant or Zenoh session ([`super::transport`]), the subscription to `joint_accelerations`, a publisher
 //! per output kind, the three hodyn services, the parameter services, `/diagnostics` at 1 Hz
 //! wall clock and the optional recording. This file is the wiring; the parts are
 //! [`super::startup`], [`super::entities`], [`super::input`] (the input thread, which runs
@@ -16,14 +16,14 @@ use std::sync::{Arc, Mutex};
 use std::time::Duration;
 
 use futures::StreamExt;
-use ros2_client::{Node, NodeOptions, log::LogLevel, rosout};
+use ros2_client::{NodeOptions, log::LogLevel, rosout};
 
 use super::affinity;
 use super::dds::DdsEnvironment;
 use super::diagnostics::{Reporter, Snapshot, TaskFigures};
 use super::entities::Entities;
 use super::error::create_err;
-use super::input::{InputHandle, InputPath};
+use super::input::InputPath;
 use super::live_sink::LiveSink;
 use super::params::{Change, ParameterSet};
 use super::processing::{FromInput, Processing, lock};
@@ -32,6 +32,7 @@ use super::ros_args::RosArgs;
 use super::services::{UndecodableRequests, apply_change, serve};
 use super::startup::{ModelText, build_core, service_mapping, startup_model_text};
 use super::timing::StageSummary;
+use super::transport::{Rmw, RosNode as Node};
 use crate::bag::schema::QosProfile as BagQos;
 use crate::config::{InputQos, ParameterValue};
 use crate::driver::bag_sink::bag_qos;
@@ -163,18 +164,29 @@ pub async fn run(
     };
     let model_source = model_text.as_ref().map(|t| t.source.clone());
 
-    let context = options.dds.new_context()?;
-    let mut node: Node = context
-        .new_node(
+    let rmw = Rmw::from_env()?;
+    let mut node = match rmw {
+        Rmw::Dds => {
+            let context = options.dds.new_context()?;
+            let node = context
+                .new_node(
+                    resolver.ros_node_name()?,
+                    NodeOptions::new()
+                        .enable_rosout(true)
+                        .start_parameter_services(false),
+                )
+                .map_err(|e| NodeError::Create {
+                    what: format!("node {}", resolver.node_fqn()),
+                    message: format!("{e:?}"),
+                })?;
+            Node::Dds(node)
+        }
+        #[cfg(feature = "zenoh")]
+        Rmw::Zenoh => Node::Zenoh(super::zenoh_node::ZenohNode::from_env(
+            options.dds.domain_id,
             resolver.ros_node_name()?,
-            NodeOptions::new()
-                .enable_rosout(true)
-                .start_parameter_services(false),
-        )
-        .map_err(|e| NodeError::Create {
-            what: format!("node {}", resolver.node_fqn()),
-            message: format!("{e:?}"),
-        })?;
+        )?),
+    };
     if use_sim_time {
         node.set_parameter("use_sim_time", ros2_client::ParameterValue::Boolean(true))
             .map_err(|message| NodeError::Create {
@@ -182,8 +194,18 @@ pub async fn run(
                 message,
             })?;
     }
-    let spinner = node.spinner().map_err(create_err("the node's spinner"))?;
-    let spinner_task = tokio::spawn(spinner.spin());
+    // The DDS node's discovery and parameter events run in its spinner; the Zenoh backend
+    // has none.
+    let spinner_task = match &mut node {
+        Node::Dds(dds_node) => {
+            let spinner = dds_node
+                .spinner()
+                .map_err(create_err("the node's spinner"))?;
+            Some(tokio::spawn(spinner.spin()))
+        }
+        #[cfg(feature = "zenoh")]
+        Node::Zenoh(_) => None,
+    };
 
     let mut entities = Entities {
         node: &mut node,
@@ -211,8 +233,9 @@ pub async fn run(
     rosout!(
         node,
         LogLevel::Info,
-        "{} ready: input {} ({}, {}), services {} ({:?} mapping), domain {}",
+        "{} ready on {}: input {} ({}, {}), services {} ({:?} mapping), domain {}",
         resolver.node_fqn(),
+        rmw.name(),
         input_topic_name,
         match config.input_qos {
             InputQos::SensorData => "sensor_data",
@@ -242,20 +265,20 @@ pub async fn run(
     if let Some(source) = model_source {
         rosout!(node, LogLevel::Info, "robot model from {source}");
     }
-    let input_handle = InputHandle::start(input_path, input, Arc::clone(&state), to_node)?;
+    let input_handle = input.start(input_path, Arc::clone(&state), to_node)?;
 
     let mut shutdown = shutdown;
     let s = &servers;
-    let mut evaluate_stream = s.evaluate.receive_request_stream();
-    let mut get_segments_stream = s.get_segments.receive_request_stream();
-    let mut reset_stream = s.reset.receive_request_stream();
-    let mut list_stream = s.list.receive_request_stream();
-    let mut get_stream = s.get.receive_request_stream();
-    let mut types_stream = s.types.receive_request_stream();
-    let mut set_stream = s.set.receive_request_stream();
-    let mut set_atomic_stream = s.set_atomic.receive_request_stream();
-    let mut describe_stream = s.describe.receive_request_stream();
-    let mut description_stream = description_sub.as_ref().map(|s| Box::pin(s.async_stream()));
+    let mut evaluate_stream = s.evaluate.requests();
+    let mut get_segments_stream = s.get_segments.requests();
+    let mut reset_stream = s.reset.requests();
+    let mut list_stream = s.list.requests();
+    let mut get_stream = s.get.requests();
+    let mut types_stream = s.types.requests();
+    let mut set_stream = s.set.requests();
+    let mut set_atomic_stream = s.set_atomic.requests();
+    let mut describe_stream = s.describe.requests();
+    let mut description_stream = description_sub.as_ref().map(|s| s.stream());
     let mut diagnostics_timer = tokio::time::interval(Duration::from_secs(1));
     diagnostics_timer.set_missed_tick_behavior(tokio::time::MissedTickBehavior::Delay);
 
@@ -326,7 +349,7 @@ pub async fn run(
                     model_changes,
                     model_rejection: model_rejection.as_deref(),
                 };
-                let (array, new_failure) = reporter.report(snap, &task, node.time_now().to_nanos());
+                let (array, new_failure) = reporter.report(snap, &task, node.time_now_ns());
                 if let Some(failure) = new_failure {
                     rosout!(node, LogLevel::Error, "recording stopped, outputs continue: {failure}");
                 }
@@ -374,7 +397,9 @@ pub async fn run(
     ));
     drop(servers);
     drop(node);
-    let _ = tokio::time::timeout(Duration::from_millis(500), spinner_task).await;
+    if let Some(task) = spinner_task {
+        let _ = tokio::time::timeout(Duration::from_millis(500), task).await;
+    }
     Ok(summary)
 }
 

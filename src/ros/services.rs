@@ -2,10 +2,11 @@
 //! the undecodable-request count, and parameter changes applied to the node or the core.
 
 use ros2_client::log::LogLevel;
-use ros2_client::{Node, RmwRequestId, Server, rosout};
+use ros2_client::rosout;
 
 use super::error::{ChangeError, NodeError};
 use super::params::Change;
+use super::transport::{RequestItem, RosNode as Node, ServiceServer};
 use crate::config::{HodynConfig, ParameterValue};
 use crate::driver::Core;
 
@@ -47,17 +48,17 @@ impl UndecodableRequests {
 /// Handles one item of `server`'s request stream: an undecodable request is counted, a
 /// decoded one answered by `answer` and the reply sent (a failed reply is warned). An error
 /// of `answer` stops the node.
-pub(super) fn serve<Req, Resp, E: std::fmt::Debug>(
+pub(super) fn serve<Req, Resp>(
     node: &Node,
-    server: &Server<Req, Resp>,
+    server: &ServiceServer<Req, Resp>,
     service: &str,
-    item: Option<Result<(RmwRequestId, Req), E>>,
+    item: Option<RequestItem<Req>>,
     undecodable: &mut UndecodableRequests,
     answer: impl FnOnce(Req) -> Result<Resp, NodeError>,
 ) -> Result<(), NodeError>
 where
-    Req: ros2_client::Message + 'static,
-    Resp: ros2_client::Message + 'static,
+    Req: ros2_client::Message + Send + Sync + 'static,
+    Resp: ros2_client::Message + Send + Sync + 'static,
 {
     let Some(item) = item else { return Ok(()) };
     let Some((id, request)) = undecodable.request(node, service, item) else {
@@ -65,7 +66,7 @@ where
     };
     let response = answer(request)?;
     if let Err(e) = server.send_response(id, response) {
-        rosout!(*node, LogLevel::Warn, "{service}: reply failed: {e:?}");
+        rosout!(*node, LogLevel::Warn, "{service}: reply failed: {e}");
     }
     Ok(())
 }
