@@ -43,6 +43,9 @@ fn type_name<T: hodyn::msgs::RosMessage>() -> MessageTypeName {
 
 #[test]
 fn the_node_serves_over_zenoh() {
+    // The peer speaks hodyn's types too: with their real hashes its client's query key matches
+    // the node's queryable (the placeholder hash would not).
+    hodyn::ros::zenoh_node::register_type_hashes().expect("type hashes");
     let port = free_port();
     let endpoint = format!("tcp/127.0.0.1:{port}");
     let _router = start_router(&endpoint).expect("router");

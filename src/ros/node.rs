@@ -16,13 +16,12 @@ use std::sync::{Arc, Mutex};
 use std::time::Duration;
 
 use futures::StreamExt;
-use ros2_client::{NodeOptions, log::LogLevel, rosout};
+use ros2_client::{log::LogLevel, rosout};
 
 use super::affinity;
 use super::dds::DdsEnvironment;
 use super::diagnostics::{Reporter, Snapshot, TaskFigures};
 use super::entities::Entities;
-use super::error::create_err;
 use super::input::InputPath;
 use super::live_sink::LiveSink;
 use super::params::{Change, ParameterSet};
@@ -165,28 +164,7 @@ pub async fn run(
     let model_source = model_text.as_ref().map(|t| t.source.clone());
 
     let rmw = Rmw::from_env()?;
-    let mut node = match rmw {
-        Rmw::Dds => {
-            let context = options.dds.new_context()?;
-            let node = context
-                .new_node(
-                    resolver.ros_node_name()?,
-                    NodeOptions::new()
-                        .enable_rosout(true)
-                        .start_parameter_services(false),
-                )
-                .map_err(|e| NodeError::Create {
-                    what: format!("node {}", resolver.node_fqn()),
-                    message: format!("{e:?}"),
-                })?;
-            Node::Dds(node)
-        }
-        #[cfg(feature = "zenoh")]
-        Rmw::Zenoh => Node::Zenoh(super::zenoh_node::ZenohNode::from_env(
-            options.dds.domain_id,
-            resolver.ros_node_name()?,
-        )?),
-    };
+    let mut node = Node::create(rmw, &options.dds, &resolver)?;
     if use_sim_time {
         node.set_parameter("use_sim_time", ros2_client::ParameterValue::Boolean(true))
             .map_err(|message| NodeError::Create {
@@ -194,18 +172,7 @@ pub async fn run(
                 message,
             })?;
     }
-    // The DDS node's discovery and parameter events run in its spinner; the Zenoh backend
-    // has none.
-    let spinner_task = match &mut node {
-        Node::Dds(dds_node) => {
-            let spinner = dds_node
-                .spinner()
-                .map_err(create_err("the node's spinner"))?;
-            Some(tokio::spawn(spinner.spin()))
-        }
-        #[cfg(feature = "zenoh")]
-        Node::Zenoh(_) => None,
-    };
+    let spinner_task = node.spawn_spinner()?;
 
     let mut entities = Entities {
         node: &mut node,

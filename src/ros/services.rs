@@ -21,12 +21,7 @@ pub(super) struct UndecodableRequests {
 impl UndecodableRequests {
     /// The request in a request stream's item; an error is counted and its warning, when
     /// due, logged.
-    fn request<T, E: std::fmt::Debug>(
-        &mut self,
-        node: &Node,
-        service: &str,
-        item: Result<T, E>,
-    ) -> Option<T> {
+    fn request<T>(&mut self, node: &Node, service: &str, item: Result<T, String>) -> Option<T> {
         match item {
             Ok(request) => Some(request),
             Err(error) => {
@@ -35,7 +30,7 @@ impl UndecodableRequests {
                     rosout!(
                         *node,
                         LogLevel::Warn,
-                        "{service}: a request could not be decoded ({} so far): {error:?}",
+                        "{service}: a request could not be decoded ({} so far): {error}",
                         self.count
                     );
                 }

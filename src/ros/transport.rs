@@ -64,6 +64,9 @@ impl Rmw {
 
 /// The node on either backend. Logs to /rosout through ros2-client's `rosout!`
 /// ([`RosoutRaw`]) on both.
+// Made at start-up and kept for the run (a handful per node): boxing the larger backend's
+// handle would save nothing.
+#[allow(clippy::large_enum_variant)]
 pub enum RosNode {
     Dds(ros2_client::Node),
     #[cfg(feature = "zenoh")]
@@ -71,6 +74,52 @@ pub enum RosNode {
 }
 
 impl RosNode {
+    /// The node `resolver` names, on the backend `rmw` chose: on DDS its own participant
+    /// (`dds`), on Zenoh a session configured as rmw_zenoh does (the same domain id).
+    pub fn create(
+        rmw: Rmw,
+        dds: &super::dds::DdsEnvironment,
+        resolver: &super::dds::NameResolver,
+    ) -> Result<Self, NodeError> {
+        match rmw {
+            Rmw::Dds => {
+                let context = dds.new_context()?;
+                let options = ros2_client::NodeOptions::new()
+                    .enable_rosout(true)
+                    .start_parameter_services(false);
+                let node = context
+                    .new_node(resolver.ros_node_name()?, options)
+                    .map_err(|e| NodeError::Create {
+                        what: format!("node {}", resolver.node_fqn()),
+                        message: format!("{e:?}"),
+                    })?;
+                Ok(Self::Dds(node))
+            }
+            #[cfg(feature = "zenoh")]
+            Rmw::Zenoh => {
+                super::zenoh_node::ZenohNode::from_env(dds.domain_id, resolver.ros_node_name()?)
+                    .map(Self::Zenoh)
+            }
+        }
+    }
+
+    /// The DDS node's spinner (discovery, parameter events, simulated time) as a tokio task;
+    /// the Zenoh backend has none.
+    pub fn spawn_spinner(
+        &mut self,
+    ) -> Result<Option<tokio::task::JoinHandle<ros2_client::CreateResult<()>>>, NodeError> {
+        match self {
+            Self::Dds(node) => {
+                let spinner = node
+                    .spinner()
+                    .map_err(super::error::create_err("the node's spinner"))?;
+                Ok(Some(tokio::spawn(spinner.spin())))
+            }
+            #[cfg(feature = "zenoh")]
+            Self::Zenoh(_) => Ok(None),
+        }
+    }
+
     /// Sets `use_sim_time` (the only parameter the node hands to ros2-client).
     pub fn set_parameter(
         &self,
@@ -167,6 +216,9 @@ impl OutputWriter {
 pub type RequestItem<Req> = Result<(RmwRequestId, Req), String>;
 
 /// A service server.
+// Made at start-up and kept for the run (a handful per node): boxing the larger backend's
+// handle would save nothing.
+#[allow(clippy::large_enum_variant)]
 pub enum ServiceServer<Req, Resp>
 where
     Req: ros2_client::Message,
@@ -208,6 +260,9 @@ where
 }
 
 /// A subscription the node's task reads as a stream (the robot description).
+// Made at start-up and kept for the run (a handful per node): boxing the larger backend's
+// handle would save nothing.
+#[allow(clippy::large_enum_variant)]
 pub enum TaskSubscription<M> {
     Dds(ros2_client::Subscription<M>),
     #[cfg(feature = "zenoh")]
@@ -231,6 +286,9 @@ impl<M: ros2_client::Message + Send + Sync + 'static> TaskSubscription<M> {
 }
 
 /// The input subscription.
+// Made at start-up and kept for the run (a handful per node): boxing the larger backend's
+// handle would save nothing.
+#[allow(clippy::large_enum_variant)]
 pub(super) enum Input {
     Dds(super::input::InputSubscription),
     #[cfg(feature = "zenoh")]
