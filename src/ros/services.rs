@@ -2,10 +2,11 @@
 //! the undecodable-request count, and parameter changes applied to the node or the core.
 
 use ros2_client::log::LogLevel;
-use ros2_client::{Node, RmwRequestId, Server, rosout};
+use ros2_client::rosout;
 
 use super::error::{ChangeError, NodeError};
 use super::params::Change;
+use super::transport::{RequestItem, RosNode as Node, ServiceServer};
 use crate::config::{HodynConfig, ParameterValue};
 use crate::driver::Core;
 
@@ -20,12 +21,7 @@ pub(super) struct UndecodableRequests {
 impl UndecodableRequests {
     /// The request in a request stream's item; an error is counted and its warning, when
     /// due, logged.
-    fn request<T, E: std::fmt::Debug>(
-        &mut self,
-        node: &Node,
-        service: &str,
-        item: Result<T, E>,
-    ) -> Option<T> {
+    fn request<T>(&mut self, node: &Node, service: &str, item: Result<T, String>) -> Option<T> {
         match item {
             Ok(request) => Some(request),
             Err(error) => {
@@ -34,7 +30,7 @@ impl UndecodableRequests {
                     rosout!(
                         *node,
                         LogLevel::Warn,
-                        "{service}: a request could not be decoded ({} so far): {error:?}",
+                        "{service}: a request could not be decoded ({} so far): {error}",
                         self.count
                     );
                 }
@@ -47,17 +43,17 @@ impl UndecodableRequests {
 /// Handles one item of `server`'s request stream: an undecodable request is counted, a
 /// decoded one answered by `answer` and the reply sent (a failed reply is warned). An error
 /// of `answer` stops the node.
-pub(super) fn serve<Req, Resp, E: std::fmt::Debug>(
+pub(super) fn serve<Req, Resp>(
     node: &Node,
-    server: &Server<Req, Resp>,
+    server: &ServiceServer<Req, Resp>,
     service: &str,
-    item: Option<Result<(RmwRequestId, Req), E>>,
+    item: Option<RequestItem<Req>>,
     undecodable: &mut UndecodableRequests,
     answer: impl FnOnce(Req) -> Result<Resp, NodeError>,
 ) -> Result<(), NodeError>
 where
-    Req: ros2_client::Message + 'static,
-    Resp: ros2_client::Message + 'static,
+    Req: ros2_client::Message + Send + Sync + 'static,
+    Resp: ros2_client::Message + Send + Sync + 'static,
 {
     let Some(item) = item else { return Ok(()) };
     let Some((id, request)) = undecodable.request(node, service, item) else {
@@ -65,7 +61,7 @@ where
     };
     let response = answer(request)?;
     if let Err(e) = server.send_response(id, response) {
-        rosout!(*node, LogLevel::Warn, "{service}: reply failed: {e:?}");
+        rosout!(*node, LogLevel::Warn, "{service}: reply failed: {e}");
     }
     Ok(())
 }
