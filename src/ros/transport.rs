@@ -321,10 +321,13 @@ impl Input {
                     .map(RunningInput::Dds)
             }
             #[cfg(feature = "zenoh")]
-            Self::ZenohAccelerations(input) => {
-                super::zenoh_node::ZenohInput::start(input, LiveSample::Accelerations, state, to_node)
-                    .map(RunningInput::Zenoh)
-            }
+            Self::ZenohAccelerations(input) => super::zenoh_node::ZenohInput::start(
+                input,
+                LiveSample::Accelerations,
+                state,
+                to_node,
+            )
+            .map(RunningInput::Zenoh),
             #[cfg(feature = "zenoh")]
             Self::ZenohJointStates(input) => {
                 super::zenoh_node::ZenohInput::start(input, LiveSample::JointState, state, to_node)
