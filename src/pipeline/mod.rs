@@ -54,6 +54,7 @@ pub mod output;
 mod position;
 mod position_gate;
 mod position_query;
+mod position_start;
 mod sequence;
 mod services;
 pub mod validate;

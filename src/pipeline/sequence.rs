@@ -39,42 +39,18 @@ impl Pipeline {
             self.config.input_max_abs_acceleration,
             &mut self.order,
         )?;
-        if let Some(previous_ns) = self.last_stamp_ns
-            && stamp_ns <= previous_ns
-        {
-            return Err(Rejection::StampNotIncreasing {
-                stamp_ns,
-                previous_ns,
-            });
-        }
+        self.after_last_stamp(stamp_ns)?;
         self.accelerations.clear();
         self.accelerations
             .extend(self.order.iter().map(|&i| input.acceleration[i]));
 
-        if let Some(held) = self.held.take() {
-            let previous_ns = self.last_stamp_ns.unwrap_or(held.stamp_ns);
-            let confirms = stamp_ns > held.stamp_ns && stamp_ns - held.stamp_ns <= self.max_gap_ns;
-            let continues_old = stamp_ns - previous_ns <= self.max_gap_ns;
-            if !confirms && continues_old {
-                let outlier = Rejection::StampOutlier {
-                    stamp_ns: held.stamp_ns,
-                    previous_ns,
-                };
-                self.count_rejection(&outlier);
-                self.deferred = Some(outlier);
-            } else {
-                self.accept_jump(held, out)?;
-                if stamp_ns <= held_stamp(self.last_stamp_ns) {
-                    return Err(Rejection::StampNotIncreasing {
-                        stamp_ns,
-                        previous_ns: held_stamp(self.last_stamp_ns),
-                    });
-                }
-            }
-        }
-        if let Some(previous_ns) = self.last_stamp_ns
-            && stamp_ns - previous_ns > self.max_gap_ns
+        if let Some(held) = self.held.take()
+            && self.held_jump_is_real(held.stamp_ns, stamp_ns)
         {
+            self.accept_jump(held, out)?;
+            self.after_last_stamp(stamp_ns)?;
+        }
+        if self.beyond_max_gap(stamp_ns) {
             self.held = Some(Held {
                 stamp_ns,
                 accelerations: self.accelerations.clone(),
@@ -244,8 +220,44 @@ impl Pipeline {
     }
 }
 
-fn held_stamp(last: Option<i64>) -> i64 {
-    last.unwrap_or(i64::MIN)
+impl Pipeline {
+    /// Judges a held stamp by the next valid sample's `stamp_ns` (the rule of
+    /// docs/design.md#gaps-and-validation, the same for both input types): `true` if the jump
+    /// was real (the caller restarts at the held sample); `false` if the held stamp was an
+    /// outlier, counted and deferred here.
+    pub(super) fn held_jump_is_real(&mut self, held_ns: i64, stamp_ns: i64) -> bool {
+        let previous_ns = self.last_stamp_ns.unwrap_or(held_ns);
+        let confirms = stamp_ns > held_ns && stamp_ns - held_ns <= self.max_gap_ns;
+        let continues_old = stamp_ns - previous_ns <= self.max_gap_ns;
+        if !confirms && continues_old {
+            let outlier = Rejection::StampOutlier {
+                stamp_ns: held_ns,
+                previous_ns,
+            };
+            self.count_rejection(&outlier);
+            self.deferred = Some(outlier);
+            return false;
+        }
+        true
+    }
+
+    /// A sample's stamp must come after the last accepted one.
+    pub(super) fn after_last_stamp(&self, stamp_ns: i64) -> Result<(), Rejection> {
+        match self.last_stamp_ns {
+            Some(previous_ns) if stamp_ns <= previous_ns => Err(Rejection::StampNotIncreasing {
+                stamp_ns,
+                previous_ns,
+            }),
+            _ => Ok(()),
+        }
+    }
+
+    /// Whether `stamp_ns` lies more than `input.max_gap` after the last accepted stamp (such a
+    /// sample is held until the next one tells whether the jump was real).
+    pub(super) fn beyond_max_gap(&self, stamp_ns: i64) -> bool {
+        self.last_stamp_ns
+            .is_some_and(|previous_ns| stamp_ns - previous_ns > self.max_gap_ns)
+    }
 }
 
 /// The first multiple of `period_ns` at or after `stamp_ns`.
