@@ -10,6 +10,9 @@
 #      start-up excluded, which favours it);
 #   4. the ratios, and the median CPU seconds of each case (user + system, all threads: the work
 #      done, which a loaded machine changes less than the wall time).
+# INPUT=joint-states writes sensor_msgs/JointState (20-bit encoder positions of the same motion,
+# on /joint_states) instead and replays it with `input.type: joint_states`; the rosbags + scipy
+# comparison, which reads accelerations, is then not run.
 # COMPRESSIONS (default "zstd zstd:-10 lz4 none") lists the output chunk compressions to time
 # (`--compression` values), each run interleaved with the others so all see the same load.
 # COMPARE="LABEL=/path/to/other/hodyn ..." adds those binaries' runs (default compression), for
@@ -31,17 +34,25 @@ hodyn="$repo/target/release/hodyn"
 work="$(mktemp -d)"
 trap 'rm -rf "$work"' EXIT
 input="$work/input.mcap"
-"$venv/bin/python" benches/write_input_bag.py "$input" --samples "$samples" >/dev/null
-cat >"$work/spline-only.yaml" <<'EOF'
+input_kind="${INPUT:-joint-accelerations}"
+case "$input_kind" in
+    joint-accelerations) writer_flags=() input_type_line="" ;;
+    joint-states) writer_flags=(--joint-states) input_type_line="    input.type: joint_states" ;;
+    *) echo "INPUT must be joint-accelerations or joint-states, not $input_kind" >&2; exit 2 ;;
+esac
+"$venv/bin/python" benches/write_input_bag.py "$input" --samples "$samples" "${writer_flags[@]}" >/dev/null
+cat >"$work/spline-only.yaml" <<EOF
 /**:
   ros__parameters:
     joints: [j1, j2, j3, j4, j5, j6, j7]
+$input_type_line
 EOF
 cat >"$work/full-dynamics.yaml" <<EOF
 /**:
   ros__parameters:
     robot_description_file: $repo/tests/fixtures/dynamics/arm7.urdf
     gravity: [0.0, 0.0, -9.81]
+$input_type_line
 EOF
 
 # Elapsed seconds of one whole `hodyn replay` process; its CPU seconds (user + system, all
@@ -85,10 +96,15 @@ for case in spline-only full-dynamics; do
     done
 done
 
-python_line="$("$venv/bin/python" benches/replay_rosbags_scipy.py "$input" "$work/python-out" --limit "$python_samples")"
-python_rate="$(sed -E 's/.*= ([0-9.]+) samples\/s.*/\1/' <<<"$python_line")"
+if [ "$input_kind" = joint-accelerations ]; then
+    python_line="$("$venv/bin/python" benches/replay_rosbags_scipy.py "$input" "$work/python-out" --limit "$python_samples")"
+    python_rate="$(sed -E 's/.*= ([0-9.]+) samples\/s.*/\1/' <<<"$python_line")"
+else
+    python_line="rosbags + scipy: not run (it reads accelerations)"
+    python_rate=0
+fi
 
-echo "input: $samples samples x 7 joints (mcap-ros2-support writer), $(stat -c %s "$input") B"
+echo "input: $samples $input_kind samples x 7 joints (mcap-ros2-support writer), $(stat -c %s "$input") B"
 echo "machine: $(nproc) CPUs, $(grep -m1 'model name' /proc/cpuinfo | cut -d: -f2 | sed 's/^ //'), load average $load_start at the start, $(cut -d' ' -f1-3 /proc/loadavg) at the end"
 echo "$python_line"
 for case in spline-only full-dynamics; do
@@ -99,6 +115,6 @@ for case in spline-only full-dynamics; do
         cpu="$(median <"$work/cpu-$label")"
         awk -v c="$case" -v l="$variant" -v s="$samples" -v m="$med" -v p="$python_rate" \
             -v bytes="$(cat "$work/size-$label")" -v all="${times["$case|$variant"]}" -v cpu="$cpu" \
-            'BEGIN { r = s / m; printf "%-14s %-26s median %6.3f s = %7.0f samples/s  %5.0fx rosbags+scipy  out %4.0f B/sample  CPU %5.2f s  runs: %s\n", c, l, m, r, r / p, bytes / s, cpu, all }'
+            'BEGIN { r = s / m; x = (p > 0) ? sprintf("%5.0fx", r / p) : "    -"; printf "%-14s %-26s median %6.3f s = %7.0f samples/s  %s rosbags+scipy  out %4.0f B/sample  CPU %5.2f s  runs: %s\n", c, l, m, r, x, bytes / s, cpu, all }'
     done
 done
