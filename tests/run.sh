@@ -10,13 +10,23 @@ cargo fmt --all --check
 # Lints (Cargo.toml [lints]), warnings are errors: the library and the binary as configured;
 # then every target, where tests, benches and examples may unwrap their own fixtures (clippy.toml
 # allows it inside #[test] functions only, not in their helpers).
-echo "== cargo clippy (library and binary, locked, -D warnings)"
-cargo clippy --lib --bins --locked -- -D warnings
-echo "== cargo clippy (all targets, locked, -D warnings; unwrap/expect allowed in test code)"
-cargo clippy --all-targets --locked -- -D warnings -A clippy::unwrap_used -A clippy::expect_used
+# The opt-in Zenoh backend (feature `zenoh`, docs/zenoh.md) is linted with the rest: checking it
+# costs a few minutes; building it in release more than doubles the cold build, so its live
+# tests run only with HODYN_ZENOH=1 (below, and in the interop suite).
+echo "== cargo clippy (library and binary, with the zenoh feature, locked, -D warnings)"
+cargo clippy --lib --bins --locked --features zenoh -- -D warnings
+echo "== cargo clippy (all targets, with the zenoh feature, locked, -D warnings; unwrap/expect allowed in test code)"
+cargo clippy --all-targets --locked --features zenoh -- -D warnings -A clippy::unwrap_used -A clippy::expect_used
 
 echo "== cargo test (release, locked)"
 cargo test --release --locked
+
+if [ "${HODYN_ZENOH:-0}" = 1 ]; then
+    echo "== the node on Zenoh (HODYN_ZENOH=1: release build with the zenoh feature)"
+    cargo test --release --locked --features zenoh --test zenoh_node
+else
+    echo "== the node on Zenoh: not run (HODYN_ZENOH=1 runs it; docs/zenoh.md)"
+fi
 
 # Bounded fuzzing of every target (docs/testing.md): a cold build in its own target dir
 # (fuzz/target; 252 s measured on 2 shared cores), then HODYN_FUZZ_SECONDS per target (default

@@ -314,6 +314,7 @@ impl Input {
         state: Arc<std::sync::Mutex<super::processing::Processing>>,
         to_node: tokio::sync::mpsc::UnboundedSender<super::processing::FromInput>,
     ) -> Result<RunningInput, NodeError> {
+        #[cfg(feature = "zenoh")]
         use super::input::LiveSample;
         match self {
             Self::Dds(input, input_type) => {

@@ -17,8 +17,11 @@ cd "$repo"
 
 "$here/setup.sh"
 
-echo "interop: cargo build --release --locked"
-cargo build --release --locked --quiet
+# HODYN_ZENOH=1: the binary with the Zenoh backend, for test_zenoh.py (docs/zenoh.md).
+features=()
+[ "${HODYN_ZENOH:-0}" = 1 ] && features=(--features zenoh)
+echo "interop: cargo build --release --locked ${features[*]}"
+cargo build --release --locked --quiet "${features[@]}"
 target_dir="${CARGO_TARGET_DIR:-$repo/target}"
 case "$target_dir" in /*) ;; *) target_dir="$repo/$target_dir" ;; esac
 built_bin="$target_dir/release/hodyn"

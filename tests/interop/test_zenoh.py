@@ -39,6 +39,13 @@ from zenoh_helpers import (
     wait_until,
 )
 
+# The binary under test has the Zenoh backend only when tests/interop/run.sh built it with
+# HODYN_ZENOH=1 (the feature is opt-in: docs/zenoh.md); reported as skipped otherwise.
+pytestmark = pytest.mark.skipif(
+    os.environ.get("HODYN_ZENOH") != "1",
+    reason="the Zenoh backend is built only with HODYN_ZENOH=1 (docs/zenoh.md)",
+)
+
 NS = "/ztest"
 DERIVATIVES = "hodyn_msgs/msg/JointHigherDerivatives"
 INPUT = "hodyn_msgs/msg/JointAccelerations"
