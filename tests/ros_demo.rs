@@ -1,16 +1,25 @@
 //! `hodyn demo` end to end (loopback only by construction, private domain): it runs for the
 //! given time, the node receives the simulated sensor's samples, and its recording replays to
-//! the same outputs (`hodyn replay --expect`, tolerance 0).
+//! the same outputs (`hodyn replay --expect`, tolerance 0) with the parameter file its summary
+//! names.
 
 use std::process::Command;
+use std::sync::Mutex;
 
+/// One demo at a time: two 1 kHz demos side by side on a 2-core machine starve each other's
+/// best-effort loopback traffic, which is not what these tests measure.
+static ONE_DEMO_AT_A_TIME: Mutex<()> = Mutex::new(());
+
+/// The 2TR robot's acceleration sensor (the Fanuc arm's runs in the README walkthrough and in
+/// `hodyn demo --help`'s examples, tests/cli_help.rs).
 #[test]
 fn demo_runs_records_and_replays_identically() {
+    let _one = ONE_DEMO_AT_A_TIME.lock().unwrap_or_else(|e| e.into_inner());
     let dir = std::env::temp_dir().join(format!("hodyn-demo-{}", std::process::id()));
     std::fs::create_dir_all(&dir).expect("temp dir");
     let record = dir.join("demo.mcap");
     let out = Command::new(env!("CARGO_BIN_EXE_hodyn"))
-        .args(["demo", "--seconds", "2", "--record"])
+        .args(["demo", "--robot", "two-tr", "--seconds", "2", "--record"])
         .arg(&record)
         .env_remove("ROS_DOMAIN_ID")
         .output()
@@ -31,30 +40,11 @@ fn demo_runs_records_and_replays_identically() {
         .filter_map(|t| t.parse().ok())
         .collect();
     let (sent, received, rejected) = (numbers[0], numbers[1], numbers[2]);
-    // 2 s at 30 Hz ≈ 60 samples; best effort on loopback may drop a few at start-up.
+    // 2 s at 50 Hz ≈ 100 samples; best effort on loopback may drop a few at start-up.
     assert!(sent >= 50, "{line}");
     assert!(received >= sent * 9 / 10, "{line}");
     assert_eq!(rejected, 0, "{line}");
-    let replayed = dir.join("replay.mcap");
-    let config = concat!(
-        env!("CARGO_MANIFEST_DIR"),
-        "/launch-configs/fanuc.params.yaml"
-    );
-    let replay = Command::new(env!("CARGO_BIN_EXE_hodyn"))
-        .current_dir(env!("CARGO_MANIFEST_DIR"))
-        .arg("replay")
-        .arg(&record)
-        .arg("--out")
-        .arg(&replayed)
-        .args(["--config", config, "--expect"])
-        .arg(&record)
-        .output()
-        .expect("hodyn replay runs");
-    assert!(
-        replay.status.success(),
-        "live demo recording differs from its replay:\n{}",
-        String::from_utf8_lossy(&replay.stderr)
-    );
+    replay_as_the_demo_says(&stdout, &record, &dir);
     let _ = std::fs::remove_dir_all(&dir);
 }
 
@@ -63,6 +53,7 @@ fn demo_runs_records_and_replays_identically() {
 /// motion's to 1 %, and the recording replays to the same outputs with the node's settings.
 #[test]
 fn demo_with_joint_states_estimates_jerk_and_replays_identically() {
+    let _one = ONE_DEMO_AT_A_TIME.lock().unwrap_or_else(|e| e.into_inner());
     let dir = std::env::temp_dir().join(format!("hodyn-demo-js-{}", std::process::id()));
     std::fs::create_dir_all(&dir).expect("temp dir");
     let record = dir.join("demo.mcap");
@@ -108,31 +99,67 @@ fn demo_with_joint_states_estimates_jerk_and_replays_identically() {
         "peak jerk {jerk} vs {exact_jerk}: {stdout}"
     );
 
-    let config = dir.join("demo.params.yaml");
-    std::fs::write(
-        &config,
-        format!(
-            "/**:\n  ros__parameters:\n    robot_description_file: {}/robots/fanuc_arm.urdf\n    \
-             input:\n      type: joint_states\n    position:\n      resolution_bits: 20\n",
-            env!("CARGO_MANIFEST_DIR")
-        ),
-    )
-    .expect("config written");
+    replay_as_the_demo_says(&stdout, &record, &dir);
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// The 2TR robot's three joints as 20-bit encoders: the node fits all three from positions.
+#[test]
+fn two_tr_demo_with_joint_states_replays_identically() {
+    let _one = ONE_DEMO_AT_A_TIME.lock().unwrap_or_else(|e| e.into_inner());
+    let dir = std::env::temp_dir().join(format!("hodyn-demo-js-2tr-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).expect("temp dir");
+    let record = dir.join("demo.mcap");
+    let out = Command::new(env!("CARGO_BIN_EXE_hodyn"))
+        .args(["demo", "--robot", "two-tr", "--input", "joint-states"])
+        .args(["--seconds", "1.5", "--record"])
+        .arg(&record)
+        .env_remove("ROS_DOMAIN_ID")
+        .output()
+        .expect("hodyn demo runs");
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        out.status.success(),
+        "{stdout}\n{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    replay_as_the_demo_says(&stdout, &record, &dir);
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// Runs the replay command the demo's summary prints ("replay it from the repository root with
+/// `hodyn replay REC --config FILE --out replay.mcap --expect REC`"), writing into `dir`: it
+/// must reproduce the recording exactly.
+fn replay_as_the_demo_says(stdout: &str, record: &std::path::Path, dir: &std::path::Path) {
+    let hint = stdout
+        .lines()
+        .find(|l| l.trim_start().starts_with("recording:"))
+        .and_then(|l| l.split('`').nth(1))
+        .unwrap_or_else(|| panic!("no replay command in {stdout}"));
+    let words: Vec<&str> = hint.split_whitespace().collect();
+    let config = words
+        .iter()
+        .position(|w| *w == "--config")
+        .and_then(|i| words.get(i + 1))
+        .unwrap_or_else(|| panic!("no --config in `{hint}`"));
+    assert_eq!(
+        words[..3],
+        ["hodyn", "replay", &record.display().to_string()],
+        "{hint}"
+    );
     let replay = Command::new(env!("CARGO_BIN_EXE_hodyn"))
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
         .arg("replay")
-        .arg(&record)
-        .arg("--out")
+        .arg(record)
+        .args(["--config", config, "--out"])
         .arg(dir.join("replay.mcap"))
-        .arg("--config")
-        .arg(&config)
         .arg("--expect")
-        .arg(&record)
+        .arg(record)
         .output()
         .expect("hodyn replay runs");
     assert!(
         replay.status.success(),
-        "live demo recording differs from its replay:\n{}",
+        "live demo recording differs from its replay with {config}:\n{}",
         String::from_utf8_lossy(&replay.stderr)
     );
-    let _ = std::fs::remove_dir_all(&dir);
 }

@@ -38,6 +38,21 @@ pub enum DemoRobot {
     TwoTr,
 }
 
+/// The parameter file in launch-configs/ that gives replay the demo node's settings for this
+/// robot and input (checked by tests/ros_demo.rs).
+fn replay_parameters(robot: DemoRobot, input: DemoInput) -> &'static str {
+    match (robot, input) {
+        (DemoRobot::Fanuc, DemoInput::JointAccelerations) => "launch-configs/fanuc.params.yaml",
+        (DemoRobot::TwoTr, DemoInput::JointAccelerations) => "launch-configs/two_tr.params.yaml",
+        (DemoRobot::Fanuc, DemoInput::JointStates) => {
+            "launch-configs/fanuc_joint_states.params.yaml"
+        }
+        (DemoRobot::TwoTr, DemoInput::JointStates) => {
+            "launch-configs/two_tr_joint_states.params.yaml"
+        }
+    }
+}
+
 /// What the simulated sensor publishes.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
 pub enum DemoInput {
@@ -61,8 +76,9 @@ domain see /hodyn's topics). Ctrl-C ends it early, with the summary and a comple
 Examples:
   hodyn demo                                                  # 10 s, Fanuc arm, records demo.mcap
   hodyn demo --seconds 30 --robot two-tr --record two-tr-demo.mcap
-  hodyn demo --input joint-states                             # a robot's /joint_states, 1 kHz
-  hodyn replay demo.mcap --config launch-configs/fanuc.params.yaml --out replay.mcap --expect demo.mcap")]
+  hodyn replay demo.mcap --config launch-configs/fanuc.params.yaml --out replay.mcap --expect demo.mcap
+  hodyn demo --input joint-states --record js-demo.mcap       # a robot's /joint_states, 1 kHz
+  hodyn replay js-demo.mcap --config launch-configs/fanuc_joint_states.params.yaml --out replay.mcap --expect js-demo.mcap")]
 pub struct DemoArgs {
     /// How long to run (wall clock).
     #[arg(long, default_value_t = 10.0, value_name = "N", allow_negative_numbers = true,
@@ -412,25 +428,15 @@ pub fn run(args: DemoArgs) -> anyhow::Result<ExitCode> {
     );
     if let Some(r) = &summary.recording {
         println!(
-            "  recording: {} messages in {} ({} dropped); replay it with \
-             `hodyn replay {} --out replay.mcap --expect {}`",
+            "  recording: {} messages in {} ({} dropped); replay it from the repository root \
+             with `hodyn replay {} --config {} --out replay.mcap --expect {}`",
             r.written,
             r.path.display(),
             r.dropped,
             r.path.display(),
+            replay_parameters(args.robot, args.input),
             r.path.display()
         );
-        if args.input == DemoInput::JointStates {
-            // Replay needs the node's settings: the model and the encoder.
-            println!(
-                "  (with --config FILE: a parameter file giving robot_description_file: {}, \
-                 input.type: joint_states and position.resolution_bits: {ENCODER_BITS})",
-                match args.robot {
-                    DemoRobot::Fanuc => "robots/fanuc_arm.urdf",
-                    DemoRobot::TwoTr => "robots/two_tr.urdf",
-                }
-            );
-        }
     }
     Ok(ExitCode::SUCCESS)
 }
