@@ -1,6 +1,7 @@
 //! Dynamics per sample: full output (Q, Q', Q'', E^(0..3) total and per body) for the 7-DOF
 //! fixture arm and the 2TR robot, and the f64 RNEA alone. Set HODYN_BENCH_PANDA to a Panda URDF
 //! (e.g. from example-robot-data) to add the 7-DOF Panda arm, fingers locked.
+#![allow(clippy::unwrap_used, clippy::expect_used)]
 
 use std::hint::black_box;
 

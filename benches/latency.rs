@@ -18,6 +18,7 @@
 //!
 //! `cargo bench --bench latency` (5 rounds; HODYN_BENCH_SHORT=1: 1 round; HODYN_BENCH_ROUNDS=N).
 //! The sustained 10 kHz load test is tests/ros_load.rs.
+#![allow(clippy::unwrap_used, clippy::expect_used)]
 
 #[path = "../tests/ros_support/mod.rs"]
 mod ros_support;

@@ -2,6 +2,7 @@
 //! ±20 % stamp jitter, exact (every gain recomputed from the actual stamps).
 //!
 //! Run: `cargo bench --bench position`.
+#![allow(clippy::unwrap_used, clippy::expect_used)]
 
 use std::hint::black_box;
 

@@ -6,6 +6,7 @@
 //! `pipeline_only_*`: the same samples through the pipeline alone (decoded, no MCAP), to show
 //! where the time goes. `benches/replay_side_by_side.sh` runs this and the rosbags + scipy
 //! script on the same input and prints the ratio.
+#![allow(clippy::unwrap_used, clippy::expect_used)]
 
 use std::hint::black_box;
 use std::io::Cursor;

@@ -4,6 +4,7 @@
 //!
 //! Run: `cargo bench --features dense-reference --bench spline`.
 //! The dense system here is bench-only reference code: the product never builds it.
+#![allow(clippy::unwrap_used, clippy::expect_used)]
 
 use std::hint::black_box;
 

@@ -10,6 +10,7 @@
 //! optionally `rate=HZ` (default 1000), `bandwidths=8,16` (Hz) and `lags=40,80,160` (ms). The
 //! data are those of tests/spline_position_accuracy.rs (same motions, stamps, quantisation and
 //! seed). The first line, a comment, gives the motion's peak jerk and snap over its record.
+#![allow(clippy::unwrap_used, clippy::expect_used)]
 
 #[path = "../tests/spline_position_support/mod.rs"]
 mod spline_position_support;

@@ -1,5 +1,6 @@
 //! Files written by other tools (fixtures made by tests/fixtures/bag/make_foreign_fixtures.py
 //! with rosbags' rosbag2 writer and with mcap-ros2-support) read and decode, and recover.
+#![allow(clippy::unwrap_used, clippy::expect_used)]
 
 use std::path::PathBuf;
 

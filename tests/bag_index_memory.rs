@@ -4,6 +4,7 @@
 //! nothing else may grow (the heap per chunk is the same early and late in the run: not a
 //! leak proportional to messages). tests/replay_load.rs uses the same bound for RSS.
 //! The figures are printed (`--nocapture`).
+#![allow(clippy::unwrap_used, clippy::expect_used)]
 
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::io::{Cursor, Seek, SeekFrom, Write};

@@ -2,6 +2,7 @@
 //! as block when nothing is dropped; a stalled disk makes it drop and count, never wait; the
 //! flush interval makes messages durable while the caller is idle; lz4 and uncompressed
 //! chunks read back the same messages.
+#![allow(clippy::unwrap_used, clippy::expect_used)]
 
 use std::io::{Cursor, Seek, SeekFrom, Write};
 use std::sync::atomic::Ordering;

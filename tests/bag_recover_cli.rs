@@ -1,4 +1,5 @@
 //! `hodyn recover IN OUT` end to end: summary line, complete output, exit status 2 on errors.
+#![allow(clippy::unwrap_used, clippy::expect_used)]
 
 mod bag_support;
 

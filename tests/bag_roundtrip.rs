@@ -1,4 +1,5 @@
 //! MCAP round trip of every message type, rosbag2 schema/channel conventions, determinism.
+#![allow(clippy::unwrap_used, clippy::expect_used)]
 
 mod bag_support;
 

@@ -1,6 +1,7 @@
 //! The streaming reader: a file opened from disk (read chunk by chunk) gives exactly what the
 //! same bytes give in memory, complete or cut; a truncated file whose chunks are out of time
 //! order still comes out in log-time order, file order among equal times.
+#![allow(clippy::unwrap_used, clippy::expect_used)]
 
 use std::io::Cursor;
 

@@ -1,6 +1,7 @@
 //! `bag::ThreadedBagWriter` (the writer `hodyn replay` uses): the same calls give the same
 //! bytes as the synchronous `BagWriter`, across many batches; caller-side errors are those of
 //! `BagWriter`; a write error on the writer thread comes back once, naming the file.
+#![allow(clippy::unwrap_used, clippy::expect_used)]
 
 use std::io::Cursor;
 use std::path::Path;

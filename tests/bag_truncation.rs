@@ -1,6 +1,7 @@
 //! Truncated recordings: the reader returns every message of every complete chunk (counted
 //! against an independent reading of the intact file and against what the writer had
 //! flushed), reports the cut, never panics; `recover` turns each into a complete file.
+#![allow(clippy::unwrap_used, clippy::expect_used)]
 
 mod bag_support;
 

@@ -1,4 +1,5 @@
 //! `hodyn dynamics`: the JSON contract of docs/interfaces.md and the exit-2 cases.
+#![allow(clippy::unwrap_used, clippy::expect_used)]
 
 use std::path::PathBuf;
 use std::process::{Command, Output};

@@ -1,6 +1,7 @@
 //! An error is one line on stderr, `hodyn: error: a: b: c`, that says each cause once: library
 //! errors either quote their cause or chain it as `source()`, never both, and `main` prints the
 //! chain as it is (anyhow's `{:#}`), without filtering repeats.
+#![allow(clippy::unwrap_used, clippy::expect_used)]
 
 mod cli_support;
 

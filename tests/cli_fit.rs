@@ -1,5 +1,6 @@
 //! `hodyn fit` end to end: the interpolation paper's Table 1 through the binary, and every
 //! bad input of a CSV → exit status 2 with one stderr line naming file, line and column.
+#![allow(clippy::unwrap_used, clippy::expect_used)]
 
 use std::path::PathBuf;
 use std::process::{Command, Output};

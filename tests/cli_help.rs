@@ -7,6 +7,7 @@
 //!
 //! DDS: `serve` and `demo` run with `ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST` on a private domain
 //! (loopback only, as the rest of the suite).
+#![allow(clippy::unwrap_used, clippy::expect_used)]
 
 use std::path::{Path, PathBuf};
 use std::process::{Child, Command, Output, Stdio};

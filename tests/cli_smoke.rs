@@ -1,4 +1,5 @@
 //! The binary starts, prints help and rejects unknown subcommands with clap's usage error.
+#![allow(clippy::unwrap_used, clippy::expect_used)]
 use std::process::Command;
 
 fn hodyn() -> Command {

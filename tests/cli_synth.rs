@@ -1,4 +1,5 @@
 //! `hodyn synth`: every scenario writes a readable ros2-profile recording of its samples.
+#![allow(clippy::unwrap_used, clippy::expect_used)]
 
 use hodyn::bag::BagReader;
 use hodyn::msgs::RosMessage;

@@ -1,5 +1,6 @@
 //! Evaluation allocates nothing after `Data::new`: a counting global allocator around the hot
 //! calls (evaluate, rnea, acceleration_energies, the generic RNEA on jets).
+#![allow(clippy::unwrap_used, clippy::expect_used)]
 
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::sync::atomic::{AtomicUsize, Ordering};

@@ -2,6 +2,7 @@
 //! eqs. (88)–(90)) against the engine, on the project's URDFs
 //! (robots/two_tr.urdf, robots/fanuc_arm.urdf), at 200+ random states each.
 //! Tolerance 1e-12 relative (absolute near zero).
+#![allow(clippy::unwrap_used, clippy::expect_used)]
 
 mod dynamics_support;
 

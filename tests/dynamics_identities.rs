@@ -2,7 +2,7 @@
 //! (tests/fixtures/dynamics/arm7.urdf): Gibbs–Appell, power, the time derivatives of Q against
 //! finite differences along the polynomial path, locking = fixing, mimic = dependent coordinate,
 //! and the external wrench's power.
-
+#![allow(clippy::unwrap_used, clippy::expect_used)]
 #![allow(clippy::needless_range_loop)]
 
 mod dynamics_support;

@@ -1,4 +1,5 @@
 //! Jet arithmetic against closed-form derivatives (orders 0..4).
+#![allow(clippy::unwrap_used, clippy::expect_used)]
 #![allow(clippy::needless_range_loop)]
 
 use hodyn::dynamics::{Jet, Scalar};

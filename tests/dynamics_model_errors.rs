@@ -1,4 +1,5 @@
 //! Every model error names the element (link, joint, field) it is about.
+#![allow(clippy::unwrap_used, clippy::expect_used)]
 
 use hodyn::dynamics::{ExternalWrench, Model, ModelConfig, ModelError};
 

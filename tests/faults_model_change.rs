@@ -3,6 +3,7 @@
 //! pipeline that had the new model from the start, every one before equals the old model's; a
 //! model with other joints is refused with a reason naming them and changes nothing. The
 //! end-to-end version with a real node and rclpy is `tests/interop/test_faults.py`.
+#![allow(clippy::unwrap_used, clippy::expect_used)]
 
 mod pipeline_support;
 

@@ -1,6 +1,7 @@
 //! The Foxglove (JSON) and PlotJuggler (XML) layouts under launch-configs/ parse, hang together
 //! (every panel referenced exists, splitter counts match) and refer only to hodyn's topics and
 //! to fields that exist in those topics' message types (the generated `RosMessage::FIELDS`).
+#![allow(clippy::unwrap_used, clippy::expect_used)]
 
 use std::collections::BTreeSet;
 

@@ -1,4 +1,5 @@
 //! CDR round trips of every generated type, hand-computed byte layouts, and malformed input.
+#![allow(clippy::unwrap_used, clippy::expect_used)]
 
 mod bag_support;
 

@@ -1,5 +1,6 @@
 //! The generated types against the interface files they come from (drift), the RIHS01 hashes
 //! against those real rosidl generated, and the rosbag2 schema texts against hand-built ones.
+#![allow(clippy::unwrap_used, clippy::expect_used)]
 
 mod bag_support;
 

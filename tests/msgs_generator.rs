@@ -1,5 +1,6 @@
 //! The generator build.rs runs (src/msgs/idl), exercised directly: grammar coverage and the
 //! clear, located errors it gives for what it does not support.
+#![allow(clippy::unwrap_used, clippy::expect_used)]
 
 #[allow(dead_code)]
 #[path = "../src/msgs/idl/mod.rs"]

@@ -1,5 +1,6 @@
 //! The pipeline: output timing, joint order, the rejection catalogue, gaps, the grid, services,
 //! spline-only mode, determinism and a CDR + MCAP round trip of every output.
+#![allow(clippy::unwrap_used, clippy::expect_used)]
 
 mod pipeline_support;
 

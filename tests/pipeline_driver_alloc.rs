@@ -6,6 +6,7 @@
 //! The same for `sensor_msgs/JointState` input through the position estimator.
 //! The one exception is the pipeline's own `/diagnostics` message, at most once per second of
 //! stamp time, whose text is formatted anew: samples that emit it are excluded and counted.
+#![allow(clippy::unwrap_used, clippy::expect_used)]
 
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::sync::atomic::{AtomicUsize, Ordering};

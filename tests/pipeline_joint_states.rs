@@ -2,6 +2,7 @@
 //! docs/design.md#gaps-and-validation): its outputs are the position estimator's (wiring),
 //! accurate on synthetic encoder data through the whole pipeline, and every bad message is a
 //! named rejection that changes nothing.
+#![allow(clippy::unwrap_used, clippy::expect_used)]
 
 use hodyn::config::{HodynConfig, ParameterValue};
 use hodyn::msgs::builtin_interfaces::msg::Time;

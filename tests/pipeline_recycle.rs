@@ -2,6 +2,7 @@
 //! the one built from scratch, over the paths that build messages — per-sample and grid output,
 //! dynamics, a gap restart, a frame_id change, segments through a small ring (outbox path),
 //! smoothing and the end of the input.
+#![allow(clippy::unwrap_used, clippy::expect_used)]
 
 mod pipeline_support;
 

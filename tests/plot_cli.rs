@@ -1,6 +1,7 @@
 //! `hodyn plot` end to end: MCAP files written here with BagWriter from the synth truths
 //! (2TR scenario: three joints), plotted by the binary; the figures are decoded and checked.
 //! An input-only recording is replayed first. Bad inputs exit 2 with one line on stderr.
+#![allow(clippy::unwrap_used, clippy::expect_used)]
 
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};

@@ -6,6 +6,7 @@
 //! The forbidden phrases are assembled at run time from pieces, so that this file itself holds
 //! none of them; the fixture test shows that the scanner flags each one and none of the allowed
 //! look-alikes ("random seeds", "Zenoh session", "helper function", "lead time").
+#![allow(clippy::unwrap_used, clippy::expect_used)]
 
 use std::path::Path;
 use std::process::Command;

@@ -8,6 +8,7 @@
 //! ```
 //!
 //! Each generated part sits between `<!-- generated:NAME … -->` and `<!-- end generated:NAME -->`.
+#![allow(clippy::unwrap_used, clippy::expect_used)]
 
 use std::path::Path;
 

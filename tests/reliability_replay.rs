@@ -5,6 +5,7 @@
 //! (`--expect`, tolerance 0: bit for bit), no panic, a bounded log, bounded memory.
 //!
 //! The live-node half of the catalogue is `tests/interop/test_reliability_dds.py`.
+#![allow(clippy::unwrap_used, clippy::expect_used)]
 
 mod cli_support;
 

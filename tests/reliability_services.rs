@@ -6,6 +6,7 @@
 //!
 //! The DDS half (the same requests from rclpy to `hodyn serve`) is
 //! `tests/interop/test_reliability_services.py`.
+#![allow(clippy::unwrap_used, clippy::expect_used)]
 
 mod pipeline_support;
 

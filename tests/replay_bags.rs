@@ -2,6 +2,7 @@
 //! output (`--expect`, identical), replays are byte-identical, `--expect` reports differences,
 //! and the expected outputs agree with the synthetic truth (the spline error bounds of docs/design.md#the-leading-edge,
 //! the 2TR closed forms of docs/design.md#torques-and-their-derivatives).
+#![allow(clippy::unwrap_used, clippy::expect_used)]
 
 mod cli_support;
 

@@ -1,5 +1,6 @@
 //! `hodyn replay` on recordings hodyn did not write: other topics and types, several input
 //! topics, undecodable payloads (counted as `malformed_cdr`, never fatal), a truncated file.
+#![allow(clippy::unwrap_used, clippy::expect_used)]
 
 mod cli_support;
 

@@ -3,6 +3,7 @@
 //! CDR; tests/fixtures/bag/make_joint_states_fixture.py) replays with no flag; hodyn's own
 //! JointState output topic is never input; with both input kinds present the rule picks the
 //! accelerations and names the flag for the joint states.
+#![allow(clippy::unwrap_used, clippy::expect_used)]
 
 mod cli_support;
 

@@ -1,6 +1,7 @@
 //! `hodyn replay` with a config whose joints match none of the recording's: an error (exit 2,
 //! one line naming both sets of joints and what to do), not a silent run with no outputs.
 //! When some joints match, the per-sample rejection rules apply unchanged (exit 0).
+#![allow(clippy::unwrap_used, clippy::expect_used)]
 
 mod cli_support;
 

@@ -16,6 +16,7 @@
 //!
 //! HODYN_REPLAY_LOAD_BIN replaces the `hodyn` binary under test (e.g. a private copy, when a
 //! target directory shared between checkouts may be rebuilt meanwhile).
+#![allow(clippy::unwrap_used, clippy::expect_used)]
 
 use std::path::PathBuf;
 use std::process::{Command, Stdio};

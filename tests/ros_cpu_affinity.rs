@@ -3,6 +3,7 @@
 //! loop, the input thread — on exactly the CPU asked for, and still processes every sample; a CPU
 //! the process may not use stops it at start-up with a message that names the CPU (exit 2).
 //! Loopback only, private domain (docs/testing.md, the network rule), bounded: ~5 s.
+#![allow(clippy::unwrap_used, clippy::expect_used)]
 
 mod ros_support;
 

@@ -2,6 +2,7 @@
 //! given time, the node receives the simulated sensor's samples, and its recording replays to
 //! the same outputs (`hodyn replay --expect`, tolerance 0) with the parameter file its summary
 //! names.
+#![allow(clippy::unwrap_used, clippy::expect_used)]
 
 use std::process::Command;
 use std::sync::Mutex;

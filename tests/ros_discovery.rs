@@ -14,6 +14,7 @@
 //! 2. `a_ring_of_participants_on_one_host_is_fully_matched`: every endpoint of a ring of nodes,
 //!    each on its own participant (HODYN_DISCOVERY_PARTICIPANTS, default 14: more than RustDDS's
 //!    12 localhost SPDP ports), is matched within 20 s.
+#![allow(clippy::unwrap_used, clippy::expect_used)]
 
 mod ros_support;
 

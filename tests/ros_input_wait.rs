@@ -6,6 +6,7 @@
 //! of a core while idle instead of ~100 %), or the spinning path losing or mishandling samples
 //! (every sample must come back as one `estimated_joint_states` — all but the last
 //! `spline.lag_samples`, which are emitted when the fit ends — and none rejected).
+#![allow(clippy::unwrap_used, clippy::expect_used)]
 
 mod ros_support;
 

@@ -3,6 +3,7 @@
 //! `$(dirname)` and `$(var …)`), they name only known parameters with valid values, their robot
 //! models build, included files exist and receive only declared arguments, and the robots of one
 //! launch run in distinct namespaces and start at least `MIN_START_SPACING_S` apart (`<timer>`).
+#![allow(clippy::unwrap_used, clippy::expect_used)]
 
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};

@@ -10,6 +10,7 @@
 //!
 //! Reports the node's CPU (percent of one core, by thread) and each core's busy share.
 //! `HODYN_LOAD_SECONDS=60 cargo test --release --test ros_load -- --nocapture`.
+#![allow(clippy::unwrap_used, clippy::expect_used)]
 
 mod ros_support;
 

@@ -8,6 +8,7 @@
 //! sample (the last lag's worth at the finish), nothing rejected or dropped.
 //!
 //! `HODYN_LOAD_SECONDS=60 cargo test --release --test ros_load_joint_states -- --nocapture`.
+#![allow(clippy::unwrap_used, clippy::expect_used)]
 
 mod ros_support;
 

@@ -2,6 +2,7 @@
 //! participant, loopback only, a private domain): topics, the three services, the parameter
 //! services and the recording, with a stand-in core whose outputs are a known function of the
 //! input. The real pipeline is tested through rclpy in tests/interop/.
+#![allow(clippy::unwrap_used, clippy::expect_used)]
 
 mod ros_support;
 

@@ -2,6 +2,7 @@
 //! URDF it cannot build a model from — with one line that names the file and the reason (exit
 //! 2), before any DDS entity exists: nothing else on stderr, even at RUST_LOG=warn (before, the
 //! participant's creation and shutdown warnings and errors came first).
+#![allow(clippy::unwrap_used, clippy::expect_used)]
 
 mod cli_support;
 mod ros_support;

@@ -4,6 +4,7 @@
 //! keeps serving: a valid `~/evaluate` request right after is answered. Before, such requests
 //! were dropped without a trace. The real `hodyn serve`, loopback only, private domain
 //! (docs/testing.md, the network rule), bounded: ~3 s.
+#![allow(clippy::unwrap_used, clippy::expect_used)]
 
 mod ros_support;
 

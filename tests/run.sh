@@ -4,24 +4,34 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
+# The interop suite's venv (pinned PyPI packages and a small CMake build of hodyn_msgs; 130 s
+# cold, mostly downloads) is set up in the background while cargo works; the interop step waits
+# for it. Warm, setup.sh returns at once.
+interop_setup_log="$(mktemp)"
+interop_setup_pid=""
+if [ -x tests/interop/run.sh ]; then
+    tests/interop/setup.sh >"$interop_setup_log" 2>&1 &
+    interop_setup_pid=$!
+fi
+
 echo "== cargo fmt --check"
 cargo fmt --all --check
 
-# Lints (Cargo.toml [lints]), warnings are errors: the library and the binary as configured;
-# then every target, where tests, benches and examples may unwrap their own fixtures (clippy.toml
-# allows it inside #[test] functions only, not in their helpers).
-# The opt-in Zenoh backend (feature `zenoh`, docs/zenoh.md) is linted with the rest: checking it
-# costs a few minutes; building it in release more than doubles the cold build, so its live
-# tests run only with HODYN_ZENOH=1 (below, and in the interop suite).
-echo "== cargo clippy (library and binary, with the zenoh feature, locked, -D warnings)"
-cargo clippy --lib --bins --locked --features zenoh -- -D warnings
-echo "== cargo clippy (all targets, with the zenoh feature, locked, -D warnings; unwrap/expect allowed in test code)"
-cargo clippy --all-targets --locked --features zenoh -- -D warnings -A clippy::unwrap_used -A clippy::expect_used
+# Lints (Cargo.toml [lints]), warnings are errors, on every target: the library and the binary
+# may not unwrap; tests, benches and examples may unwrap their own fixtures (each such crate root
+# says so with `#![allow(clippy::unwrap_used, clippy::expect_used)]`). One pass over the default
+# features: 181 s cold here. The opt-in Zenoh backend (feature `zenoh`, docs/zenoh.md) is linted
+# and tested in the HODYN_ZENOH=1 step below: checking its ~250 extra crates as well took this
+# step to 503 s and the whole command past 30 minutes.
+echo "== cargo clippy (all targets, locked, -D warnings)"
+cargo clippy --all-targets --locked -- -D warnings
 
 echo "== cargo test (release, locked)"
 cargo test --release --locked
 
 if [ "${HODYN_ZENOH:-0}" = 1 ]; then
+    echo "== cargo clippy with the zenoh feature (HODYN_ZENOH=1; all targets, -D warnings)"
+    cargo clippy --all-targets --locked --features zenoh -- -D warnings
     echo "== the node on Zenoh (HODYN_ZENOH=1: release build with the zenoh feature)"
     cargo test --release --locked --features zenoh --test zenoh_node
 else
@@ -38,7 +48,14 @@ else
     tests/fuzz.sh
 fi
 
-if [ -x tests/interop/run.sh ]; then
+if [ -n "$interop_setup_pid" ]; then
     echo "== interop tests (Python venv with pinned packages)"
+    if ! wait "$interop_setup_pid"; then
+        cat "$interop_setup_log" >&2
+        echo "tests/interop/setup.sh failed (its output above)" >&2
+        exit 1
+    fi
+    cat "$interop_setup_log"
     tests/interop/run.sh
 fi
+rm -f "$interop_setup_log"

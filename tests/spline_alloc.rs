@@ -1,6 +1,7 @@
 //! A push allocates nothing after construction (counting global allocator; its own test
 //! binary, and counting only the measuring thread so the test harness's threads do not
 //! interfere).
+#![allow(clippy::unwrap_used, clippy::expect_used)]
 
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::cell::Cell;

@@ -1,6 +1,7 @@
 //! The streaming position estimator against the full smoother: convergence with lag (the
 //! measured table), exactness of the final pass, consistent segments and their seams, the
 //! velocity-only and position+velocity variants, restarts, and rejected input.
+#![allow(clippy::unwrap_used, clippy::expect_used)]
 
 mod spline_position_support;
 

@@ -2,6 +2,7 @@
 //! and two sines (0.7 + 1.9 Hz), 1 kHz, uniform and ±20 % jittered stamps, positions
 //! quantised to the encoder. rms error over the interior (more than 0.2 s from either end)
 //! relative to the motion's peak, lag 160 ms (and the full smoother). Prints the table.
+#![allow(clippy::unwrap_used, clippy::expect_used)]
 
 mod spline_position_support;
 

@@ -1,5 +1,6 @@
 //! The position estimator's per-sample path allocates nothing after construction (counting
 //! global allocator; its own test binary, counting only the measuring thread).
+#![allow(clippy::unwrap_used, clippy::expect_used)]
 
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::cell::Cell;

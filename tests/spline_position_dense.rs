@@ -10,6 +10,7 @@
 //! its minimum over curves through those states, and minimising it over all knot states
 //! minimises the smoothing-spline functional (Wahba 1978; Wecker & Ansley 1983).
 //! [`hermite_energy_is_the_quadratic_form`] checks that identity numerically.
+#![allow(clippy::unwrap_used, clippy::expect_used)]
 
 mod spline_position_support;
 

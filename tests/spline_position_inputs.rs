@@ -1,5 +1,6 @@
 //! The position estimator refuses bad samples and configurations with a typed error that
 //! names what and where, and changes nothing; σ estimated from encoder samples.
+#![allow(clippy::unwrap_used, clippy::expect_used)]
 
 mod spline_position_support;
 

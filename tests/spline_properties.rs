@@ -13,6 +13,7 @@
 //! first interval, has a tiny S_2 while the 1e-10 snap change still moves q'' by h²·δM.)
 //! The settle guarantee itself is checked exactly in
 //! `settled_snaps_move_at_most_tolerance_times_the_leading_edge_change`.
+#![allow(clippy::unwrap_used, clippy::expect_used)]
 
 use hodyn::spline::segment::evaluate_local;
 use hodyn::spline::{BatchConfig, EndCondition, QuinticSpline, QuinticStream, StreamConfig};

@@ -1,4 +1,5 @@
 //! Table 1 of the interpolation paper (docs/validation.md) and the benchmark motion.
+#![allow(clippy::unwrap_used, clippy::expect_used)]
 
 use hodyn::spline::{Basis, BatchConfig, EndCondition, QuinticSpline, QuinticStream, StreamConfig};
 

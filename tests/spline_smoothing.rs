@@ -1,5 +1,6 @@
 //! Smoothing mode (docs/design.md#smoothing): the Reinsch cubic smoothing spline of the
 //! accelerations.
+#![allow(clippy::unwrap_used, clippy::expect_used)]
 
 use hodyn::spline::smoothing::{
     ReinschFactor, Smoothing, SmoothingError, StreamingSmoother, continuous_gain,

@@ -1,7 +1,7 @@
 //! Batch and streaming behaviour beyond the property tests: end position, bases, lag
 //! output, ring bound and hand-out order, not-a-knot crackle, reset, forced settling,
 //! evaluation ranges.
-
+#![allow(clippy::unwrap_used, clippy::expect_used)]
 // Parallel arrays (stamps, columns) indexed by knot read clearer with an index.
 #![allow(clippy::needless_range_loop)]
 

@@ -1,6 +1,7 @@
 //! Cargo.toml's `rust-version` is the true minimum: the highest `rust-version` that any locked
 //! package of the default build (normal and build dependencies, transitively, for this host)
 //! declares. A dependency update that raises it fails here until Cargo.toml says so.
+#![allow(clippy::unwrap_used, clippy::expect_used)]
 
 use std::collections::{BTreeSet, HashMap};
 use std::path::Path;

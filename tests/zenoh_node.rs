@@ -3,6 +3,7 @@
 //! sample's outputs come back on the output topics, `~/evaluate` answers and `/rosout` carries
 //! the node's log. The router listens on 127.0.0.1 only; every session connects to it alone,
 //! with multicast and gossip scouting off (the network rule, docs/testing.md).
+#![allow(clippy::unwrap_used, clippy::expect_used)]
 
 mod ros_support;
 
