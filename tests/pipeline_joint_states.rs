@@ -467,3 +467,45 @@ fn velocity_only_and_the_stamp_fallback() {
     let refused = accelerations.process_joint_state(&clean[0], None, &mut out);
     assert_eq!(refused.map_err(|r| r.reason()), Err("wrong_input_type"));
 }
+
+/// `position.noise: auto` on 20-bit encoder data of seven joints (two sines each, as
+/// benches/write_input_bag.py writes them), one of which is almost at rest during the samples σ
+/// is estimated from: every sample is accepted, and no joint's σ comes out below the encoder's
+/// rounding noise Δ/√12 (the difference estimate alone gave 2.5e-18 for that joint, and then
+/// rejected a third of all samples as outliers).
+#[test]
+fn automatic_noise_on_a_joint_at_rest_is_the_encoder_rounding() {
+    let names: Vec<String> = (1..=7).map(|j| format!("j{j}")).collect();
+    let step = 2.0 * std::f64::consts::PI / f64::from(1u32 << 20);
+    let messages: Vec<JointState> = (0..5000)
+        .map(|k| {
+            let t = k as f64 * 1e-3;
+            let position: Vec<f64> = (0..7)
+                .map(|j| {
+                    let w1 = 2.0 * std::f64::consts::PI * (0.3 + 0.1 * j as f64);
+                    let w2 = 2.0 * std::f64::consts::PI * (1.1 + 0.2 * j as f64);
+                    let q = 0.4 * (w1 * t).sin() + 0.05 * (w2 * t + j as f64).sin();
+                    (q / step).round() * step
+                })
+                .collect();
+            message(1_000_000_000 + k * 1_000_000, &names, &position, &[])
+        })
+        .collect();
+    let cfg = config(&[("position.noise", s("auto"))]);
+    let mut pipeline = Pipeline::new(&cfg, None).unwrap();
+    let mut out = Vec::new();
+    for m in &messages {
+        pipeline.process_joint_state(m, None, &mut out).unwrap();
+        out.clear();
+    }
+    let c = pipeline.counters();
+    assert_eq!(c.rejected_total(), 0);
+    let rounding = revolute_encoder_sigma(20);
+    for (j, sigma) in c.position_sigma.iter().enumerate() {
+        assert!(
+            *sigma >= rounding * (1.0 - 1e-9) && *sigma < 3.0 * rounding,
+            "j{}: σ {sigma:e} vs Δ/√12 {rounding:e}",
+            j + 1
+        );
+    }
+}

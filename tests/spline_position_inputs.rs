@@ -192,3 +192,30 @@ fn noise_estimated_from_encoder_samples_is_the_quantisation_noise() {
     }
     assert!(hodyn::spline::position::estimate_sigma(&[0, 1, 2], &[0.0, 1.0, 2.0]).is_err());
 }
+
+/// A joint that barely moves while σ is estimated (here 2 mrad/s: one 20-bit step every 3 ms):
+/// its rounding error is a slow ramp that high-order differences do not see; the estimate is
+/// still the encoder's Δ/√12, from the resolution the samples show.
+#[test]
+fn noise_estimated_on_a_joint_at_rest_is_not_below_the_rounding() {
+    let step = 2.0 * std::f64::consts::PI / f64::from(1u32 << 20);
+    let stamps: Vec<i64> = (0..64).map(|k| k * 1_000_000).collect();
+    let positions: Vec<f64> = stamps
+        .iter()
+        .map(|&t| ((0.3 + 2e-3 * t as f64 * 1e-9) / step).round() * step)
+        .collect();
+    let resolution = hodyn::spline::position::resolution_of(&positions).unwrap();
+    assert!(
+        (resolution / step - 1.0).abs() < 1e-6,
+        "{resolution:e} vs {step:e}"
+    );
+    let sigma = hodyn::spline::position::estimate_sigma(&stamps, &positions).unwrap();
+    let expected = hodyn::spline::position::revolute_encoder_sigma(20);
+    assert!(
+        (sigma / expected - 1.0).abs() < 1e-6,
+        "σ {sigma:e} vs Δ/√12 {expected:e}"
+    );
+    // Unquantised values have no resolution worth the name: far below any σ.
+    let smooth: Vec<f64> = stamps.iter().map(|&t| (t as f64 * 1e-9).sin()).collect();
+    assert!(hodyn::spline::position::resolution_of(&smooth).is_none_or(|r| r < 1e-9));
+}

@@ -2,6 +2,7 @@
 //! pipeline's diagnostics (docs/design.md#output-timing), into recycled messages.
 
 use super::{NS_PER_S, Output, Pipeline, Spares, messages, validate};
+use crate::config::InputType;
 use crate::msgs::diagnostic_msgs::msg::{DiagnosticArray, DiagnosticStatus};
 use crate::spline::smoothing::Smoothing;
 
@@ -125,8 +126,11 @@ impl Pipeline {
     /// The counters as key/values, name "hodyn: pipeline"; WARN if samples were rejected since
     /// the last diagnostics message.
     pub fn diagnostic_status(&self) -> DiagnosticStatus {
+        // By the configured input, not by `self.position`: the joint-state path is taken out of
+        // `self` while it processes a sample, which is when periodic diagnostics are emitted.
+        let joint_states = self.config.input_type == InputType::JointStates;
         let mode = match (&self.lambdas, self.smoothing) {
-            _ if self.position.is_some() => "joint states (position estimator)".to_owned(),
+            _ if joint_states => "joint states (position estimator)".to_owned(),
             (_, Smoothing::Off) => "interpolation".to_owned(),
             (None, _) => format!("smoothing {} (choosing λ)", self.config.spline_smoothing),
             (Some(l), _) => format!("smoothing {} λ={l:?}", self.config.spline_smoothing),
@@ -140,7 +144,7 @@ impl Pipeline {
             self.rejected_at_last_report,
             &self.joints,
             &format!("{mode}, {model}"),
-            self.position.is_some(),
+            joint_states,
         )
     }
 }

@@ -177,8 +177,12 @@ pub fn lag_for_bandwidth(bandwidth_hz: f64, interval_s: f64) -> usize {
 }
 
 /// σ of position samples estimated from the samples themselves (high-order divided
-/// differences, robust to outliers; see [`crate::spline::smoothing::estimate_noise_sigma`]).
-/// For quantised encoder data on a moving joint this comes out near Δ/√12.
+/// differences, robust to outliers; see [`crate::spline::smoothing::estimate_noise_sigma`]),
+/// never below the rounding noise Δ/√12 of the resolution Δ the samples show
+/// ([`resolution_of`]). For quantised encoder data on a moving joint the difference estimate
+/// comes out near Δ/√12 by itself; on a joint that barely moves the rounding error is a slow
+/// ramp, not white, and the differences see almost none of it (σ̂ ≈ 1e-18 was measured on a
+/// joint at rest in the first 64 samples), which would make every later sample an outlier.
 pub fn estimate_sigma(stamps_ns: &[i64], values: &[f64]) -> Result<f64, PositionError> {
     let first = stamps_ns.first().copied().unwrap_or(0);
     let knots_s: Vec<f64> = stamps_ns
@@ -186,13 +190,32 @@ pub fn estimate_sigma(stamps_ns: &[i64], values: &[f64]) -> Result<f64, Position
         .map(|&t| (i128::from(t) - i128::from(first)) as f64 * 1e-9)
         .collect();
     let estimate = crate::spline::smoothing::estimate_noise_sigma(&knots_s, values)?;
-    if estimate.sigma.is_finite() && estimate.sigma > 0.0 {
-        Ok(estimate.sigma)
+    let rounding = resolution_of(values).map_or(0.0, |step| step / 12f64.sqrt());
+    let sigma = estimate.sigma.max(rounding);
+    if sigma.is_finite() && sigma > 0.0 {
+        Ok(sigma)
     } else {
         Err(PositionError::BadParameter {
             name: "estimated σ",
-            value: estimate.sigma,
+            value: sigma,
             expected: "finite and > 0 (the samples are constant or exact)",
         })
     }
+}
+
+/// The smallest step the samples resolve: the smallest non-zero |second difference|. Quantised
+/// samples of a smooth motion have second differences of a few whole steps (the motion's own,
+/// a·h², is far below one step at encoder resolutions), so this is the step Δ; for unquantised
+/// noisy samples it is a small fraction of σ and does not matter. Differences at the level of
+/// floating-point rounding of the values are not steps. `None` if there is none.
+pub fn resolution_of(values: &[f64]) -> Option<f64> {
+    let scale = values.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+    let rounding = 64.0 * f64::EPSILON * scale;
+    values
+        .windows(3)
+        .map(|w| (w[2] - 2.0 * w[1] + w[0]).abs())
+        .filter(|d| *d > rounding)
+        .fold(None, |min: Option<f64>, d| {
+            Some(min.map_or(d, |m| m.min(d)))
+        })
 }

@@ -27,7 +27,7 @@ pub mod model;
 pub mod start;
 pub mod window;
 
-pub use config::{PositionConfig, estimate_sigma, lag_for_bandwidth};
+pub use config::{PositionConfig, estimate_sigma, lag_for_bandwidth, resolution_of};
 pub use error::PositionError;
 pub use estimator::{PositionEstimator, PushOutcome, Start};
 pub use full::{hermite_segments, smooth_joint};
