@@ -11,7 +11,7 @@ use mcap::sans_io::indexed_reader::{IndexedReadEvent, IndexedReader};
 use super::chunk::decode_chunk;
 use super::error::{BagError, Damage};
 use super::message::BagMessage;
-use super::reader::BagReader;
+use super::reader::{BagReader, Content};
 use super::scan::Unit;
 use super::source::RECORD_HEADER_LEN;
 
@@ -80,6 +80,26 @@ pub struct Messages<'a> {
 }
 
 impl BagReader {
+    /// Every message in log-time order (file order among equal log times).
+    pub fn messages(&self) -> Messages<'_> {
+        let inner = match &self.content {
+            Content::Linear { units, .. } => {
+                MessagesInner::Linear(Box::new(LinearMessages::new(units)))
+            }
+            Content::Indexed(summary) => match IndexedReader::new(summary) {
+                Ok(reader) => MessagesInner::Indexed(Box::new(reader)),
+                Err(cause) => MessagesInner::Failed(Some(BagError::Mcap {
+                    context: format!("{}: reading the chunk index", self.name),
+                    cause,
+                })),
+            },
+        };
+        Messages {
+            reader: self,
+            inner,
+        }
+    }
+
     fn corrupt(&self, offset: u64, damage: Damage) -> BagError {
         BagError::Corrupt {
             source_name: self.name.clone(),

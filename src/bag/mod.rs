@@ -28,7 +28,8 @@ pub mod writer;
 mod writer_thread;
 
 pub use error::{BagError, ChunkDamage, Damage, RecordError};
-pub use reader::{BagMessage, BagReader, ChannelInfo, Messages, ReadMode, SchemaInfo, Truncation};
+pub use messages::Messages;
+pub use reader::{BagMessage, BagReader, ChannelInfo, ReadMode, SchemaInfo, Truncation};
 pub use recover::{RecoverReport, recover, recover_bytes};
 pub use schema::{Durability, QosProfile, Reliability};
 pub use threaded::{Policy, ThreadedBagWriter, ThreadedOptions, WriterStats};

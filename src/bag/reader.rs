@@ -14,18 +14,15 @@ use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
 use mcap::records::{self, Record};
-use mcap::sans_io::indexed_reader::IndexedReader;
 
 use super::error::{BagError, Damage};
 pub use super::message::{BagMessage, ChannelInfo, ReadMode, SchemaInfo, Truncation};
 use super::message::{Catalogue, op_name};
-pub use super::messages::Messages;
-use super::messages::{LinearMessages, MessagesInner};
 use super::scan::{self, Unit};
 use super::source::Source;
 use crate::msgs::RosMessage;
 
-enum Content {
+pub(super) enum Content {
     Indexed(Box<mcap::Summary>),
     Linear {
         units: Vec<Unit>,
@@ -41,7 +38,7 @@ pub struct BagReader {
     profile: String,
     pub(super) catalogue: Catalogue,
     metadata: Vec<records::Metadata>,
-    content: Content,
+    pub(super) content: Content,
     truncation: Option<Truncation>,
 }
 
@@ -236,25 +233,5 @@ impl BagReader {
             }
             Ok(_) => None,
         })
-    }
-
-    /// Every message in log-time order (file order among equal log times).
-    pub fn messages(&self) -> Messages<'_> {
-        let inner = match &self.content {
-            Content::Linear { units, .. } => {
-                MessagesInner::Linear(Box::new(LinearMessages::new(units)))
-            }
-            Content::Indexed(summary) => match IndexedReader::new(summary) {
-                Ok(reader) => MessagesInner::Indexed(Box::new(reader)),
-                Err(cause) => MessagesInner::Failed(Some(BagError::Mcap {
-                    context: format!("{}: reading the chunk index", self.name),
-                    cause,
-                })),
-            },
-        };
-        Messages {
-            reader: self,
-            inner,
-        }
     }
 }

@@ -38,6 +38,7 @@ use super::reader::ChannelInfo;
 use super::schema::QosProfile;
 use super::writer::{BagWriter, TopicSpec, WriteOptions};
 pub use super::writer_thread::WriterStats;
+pub use super::writer_thread::{BATCH_BYTES, BATCH_RECORDS};
 use super::writer_thread::{Batch, Record, Thread};
 use crate::msgs::{self, RosMessage};
 
@@ -45,14 +46,6 @@ use crate::msgs::{self, RosMessage};
 /// keep both threads busy while one is written and one is filled, with slack for uneven
 /// message sizes.
 pub const BATCHES: usize = 4;
-
-/// A batch is handed over once its payload bytes reach this size (or it holds
-/// [`BATCH_RECORDS`] records): large enough that the channel's cost (a few hundred ns per hand
-/// over) is negligible per message, small enough to stay in cache (L2 is ≥ 1 MiB here).
-pub const BATCH_BYTES: usize = 128 * 1024;
-
-/// See [`BATCH_BYTES`].
-pub const BATCH_RECORDS: usize = 1024;
 
 /// Messages that may wait for the thread under [`Policy::DropAndCount`]; beyond this (or
 /// [`QUEUE_BYTES`]), messages are dropped and counted.

@@ -10,8 +10,15 @@ use std::sync::{Arc, Mutex, OnceLock, PoisonError};
 use std::time::{Duration, Instant};
 
 use super::BagError;
-use super::threaded::{BATCH_BYTES, BATCH_RECORDS};
 use super::writer::{BagWriter, TopicSpec};
+
+/// A batch is handed over once its payload bytes reach this size (or it holds
+/// [`BATCH_RECORDS`] records): large enough that the channel's cost (a few hundred ns per hand
+/// over) is negligible per message, small enough to stay in cache (L2 is ≥ 1 MiB here).
+pub const BATCH_BYTES: usize = 128 * 1024;
+
+/// See [`BATCH_BYTES`].
+pub const BATCH_RECORDS: usize = 1024;
 
 pub(super) enum Record {
     Topic(Box<TopicSpec>),

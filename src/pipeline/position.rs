@@ -15,7 +15,8 @@
 //!   are emitted) and restarts it at the held sample.
 //! - Outliers: see [`gate`](super::position_gate).
 
-use super::position_gate::{Gate, OUTLIER_RESTART};
+use super::position_gate::OUTLIER_RESTART;
+pub(super) use super::position_path::{PositionPath, PositionSample};
 use super::position_query::span_ref;
 use super::position_start::block_samples;
 use super::*;
@@ -23,51 +24,6 @@ use crate::config::{InputType, UseVelocity};
 use crate::spline::position::{PositionEstimator, Span, Start, State};
 use crate::spline::segment::evaluate_local;
 use joint_state::{Fields, map_joint_state, untracked_names};
-
-/// One accepted sample in tracked order.
-#[derive(Clone, Debug, Default)]
-pub(super) struct PositionSample {
-    pub stamp_ns: i64,
-    pub positions: Vec<f64>,
-    pub velocities: Vec<f64>,
-    pub frame_id: String,
-}
-
-/// The position path's state inside the [`Pipeline`].
-pub(super) struct PositionPath {
-    pub estimator: Option<PositionEstimator>,
-    /// What the samples measure, fixed by the first valid message (`position.use_velocity`).
-    pub fields: Option<Fields>,
-    pub block: Vec<PositionSample>,
-    pub held: Option<PositionSample>,
-    pub sample: PositionSample,
-    pub order: Vec<usize>,
-    /// Whether the next emitted segment is the first of its fit (its start knot is output too).
-    pub fit_start: bool,
-    pub reported_untracked: bool,
-    pub reported_fallback: bool,
-    pub gate: Gate,
-    /// Consecutive outlier rejections (reset by an accepted sample).
-    pub outliers_in_a_row: usize,
-}
-
-impl PositionPath {
-    pub fn new() -> Self {
-        Self {
-            estimator: None,
-            fields: None,
-            block: Vec::new(),
-            held: None,
-            sample: PositionSample::default(),
-            order: Vec::new(),
-            fit_start: true,
-            reported_untracked: false,
-            reported_fallback: false,
-            gate: Gate::default(),
-            outliers_in_a_row: 0,
-        }
-    }
-}
 
 impl Pipeline {
     /// One `JointState` sample; appends every output it causes to `out`. `receive_time_ns`:

@@ -20,7 +20,7 @@
 //! a row the estimate restarts at the latest (the earlier ones stay rejected).
 
 use super::Rejection;
-use super::position::PositionSample;
+use super::position_sample::PositionSample;
 use crate::spline::position::PositionEstimator;
 use crate::spline::position::model::{process_noise, transition, vector};
 

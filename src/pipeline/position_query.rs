@@ -1,7 +1,7 @@
 //! The position path's segment window as the services see it (`~/evaluate`,
 //! `~/get_segments`, `~/reset` on joint-state input).
 
-use super::position::PositionPath;
+use super::position_path::PositionPath;
 use super::*;
 use crate::spline::position::{Span, Start, State};
 use crate::spline::segment::evaluate_local;

@@ -1,7 +1,7 @@
 //! The start of a fit on joint-state input: the held block's spacing and positions set the
 //! position estimator's interval, σ, cutoff and lag (docs/design.md#the-joint-state-estimator).
 
-use super::position::{PositionPath, PositionSample};
+use super::position_path::{PositionPath, PositionSample};
 use super::*;
 use crate::config::{PositionLag, PositionNoise};
 use crate::spline::position::{

@@ -2,15 +2,19 @@
 //! is taken under the lock the input thread uses (copies only), and every string is formatted
 //! after the lock is released.
 
-use std::sync::Arc;
+use std::sync::{Arc, Mutex};
 use std::time::Instant;
 
-use super::processing::Processing;
+use ros2_client::{log::LogLevel, rosout};
+
+use super::processing::{Processing, lock};
 use super::recorder::RecorderStats;
 use super::timing::{Stages, TimingRing};
+use super::transport::RosNode;
 use crate::msgs::builtin_interfaces::msg::Time;
 use crate::msgs::diagnostic_msgs::msg::{DiagnosticArray, DiagnosticStatus, KeyValue};
 use crate::msgs::std_msgs::msg::Header;
+use crate::pipeline::Output;
 
 /// The shared state's figures at one moment.
 pub(super) struct Snapshot {
@@ -174,4 +178,29 @@ impl Reporter {
         };
         (array, new_failure)
     }
+}
+
+/// One diagnostics tick: the counters taken under the lock (into the reporter's reused
+/// scratch), the strings formatted outside it, the array published (wall-clock status: not
+/// recorded, replays cannot reproduce it); a recording failure seen for the first time is
+/// logged.
+pub(super) fn publish_diagnostics(
+    node: &RosNode,
+    state: &Mutex<Processing>,
+    reporter: &mut Reporter,
+    task: &TaskFigures<'_>,
+) {
+    let scratch = std::mem::take(&mut reporter.scratch);
+    let snap = Snapshot::take(&lock(state), scratch);
+    let (array, new_failure) = reporter.report(snap, task, node.time_now_ns());
+    if let Some(failure) = new_failure {
+        rosout!(
+            *node,
+            LogLevel::Error,
+            "recording stopped, outputs continue: {failure}"
+        );
+    }
+    lock(state)
+        .sink
+        .publish_unrecorded(&Output::Diagnostics(array));
 }

@@ -7,7 +7,8 @@ use ros2_client::{QosProfile, ServiceMapping, ServiceTypeName};
 
 use super::dds::{self, EncodedCdr, NameResolver};
 use super::error::{NodeError, create_err};
-use super::transport::{Input, OutputWriter, RosNode, ServiceServer, TaskSubscription};
+use super::input_backend::Input;
+use super::transport::{OutputWriter, RosNode, ServiceServer, TaskSubscription};
 use crate::config::{InputQos, InputType};
 use crate::msgs::hodyn_msgs::srv::{
     Evaluate_Request, Evaluate_Response, GetSegments_Request, GetSegments_Response, Reset_Request,

@@ -20,12 +20,11 @@ use rustdds::mio1;
 use serde::de::{DeserializeSeed, Deserializer};
 
 use super::error::NodeError;
+pub(super) use super::live_sample::LiveSample;
 use super::processing::{FromInput, Processing, lock};
 use super::timing::wall_clock_ns;
 use crate::config::{InputType, InputWait};
 use crate::msgs::cdr::InPlaceBody;
-use crate::msgs::hodyn_msgs::msg::JointAccelerations;
-use crate::msgs::sensor_msgs::msg::JointState;
 
 /// The input subscription: samples are decoded by [`InPlaceSeed`], the value is `()`.
 pub(super) type InputSubscription = Subscription<()>;
@@ -60,21 +59,6 @@ impl InputPath {
         match self {
             Self::Thread => "input thread",
             Self::Spin => "spinning input thread (input.wait: spin)",
-        }
-    }
-}
-
-/// The input thread's message, of the node's `input.type`.
-pub(super) enum LiveSample {
-    Accelerations(JointAccelerations),
-    JointState(JointState),
-}
-
-impl LiveSample {
-    fn for_input(input_type: InputType) -> Self {
-        match input_type {
-            InputType::JointAccelerations => Self::Accelerations(JointAccelerations::default()),
-            InputType::JointStates => Self::JointState(JointState::default()),
         }
     }
 }

@@ -7,6 +7,8 @@ mod diagnostics;
 mod entities;
 pub mod error;
 pub mod input;
+mod input_backend;
+mod live_sample;
 mod live_sink;
 pub mod node;
 pub mod params;
@@ -18,6 +20,8 @@ mod services;
 pub mod startup;
 mod timing;
 pub mod transport;
+#[cfg(feature = "zenoh")]
+mod zenoh_input;
 #[cfg(feature = "zenoh")]
 pub mod zenoh_node;
 

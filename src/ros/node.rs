@@ -20,7 +20,7 @@ use ros2_client::{log::LogLevel, rosout};
 
 use super::affinity;
 use super::dds::DdsEnvironment;
-use super::diagnostics::{Reporter, Snapshot, TaskFigures};
+use super::diagnostics::{Reporter, TaskFigures, publish_diagnostics};
 use super::entities::Entities;
 use super::input::InputPath;
 use super::live_sink::LiveSink;
@@ -29,7 +29,9 @@ use super::processing::{FromInput, Processing, lock};
 use super::recorder::{Recorder, RecordingSummary};
 use super::ros_args::RosArgs;
 use super::services::{UndecodableRequests, apply_change, serve};
-use super::startup::{ModelText, build_core, service_mapping, startup_model_text};
+use super::startup::{
+    ModelText, ReadyLine, build_core, ready_line, service_mapping_of, startup_model_text,
+};
 use super::timing::StageSummary;
 use super::transport::{Rmw, RosNode as Node};
 use crate::bag::schema::QosProfile as BagQos;
@@ -41,8 +43,8 @@ use crate::msgs::hodyn_msgs::msg::{
     SegmentArray,
 };
 use crate::msgs::sensor_msgs::msg::JointState;
+use crate::pipeline::OutputKind;
 use crate::pipeline::output::ROBOT_DESCRIPTION_TOPIC;
-use crate::pipeline::{Output, OutputKind};
 
 pub use super::error::NodeError;
 pub use super::startup::startup_parameters;
@@ -130,6 +132,12 @@ fn start_recorder(
 
 /// Runs the node until `shutdown` completes, then finishes the core's pending outputs and the
 /// recording.
+///
+/// One function on purpose, though longer than the others: it is the node's wiring, read top
+/// to bottom (settings, model, entities, the one `select!` over every service stream, the
+/// description and the diagnostics tick, then shutdown in reverse order). The request streams
+/// borrow the servers and the select arms borrow the node, the parameters and `state` at once;
+/// split across functions they would need a struct of borrowed streams that reads worse.
 pub async fn run(
     options: NodeOptionsHodyn,
     factory: CoreFactory,
@@ -141,14 +149,7 @@ pub async fn run(
         &options.extra_parameters,
     )?;
     let (mut parameters, config) = ParameterSet::new(&values)?;
-    let mapping_parameter = match parameters.get("services.mapping") {
-        Some(ParameterValue::String(s)) => s.clone(),
-        _ => "auto".into(),
-    };
-    let mapping = service_mapping(
-        &mapping_parameter,
-        std::env::var("RMW_IMPLEMENTATION").ok().as_deref(),
-    );
+    let mapping = service_mapping_of(&parameters);
     let use_sim_time = matches!(
         parameters.get("use_sim_time"),
         Some(ParameterValue::Bool(true))
@@ -208,19 +209,18 @@ pub async fn run(
     rosout!(
         node,
         LogLevel::Info,
-        "{} ready on {}: input {} ({}, {}, {}), services {} ({:?} mapping), domain {}",
-        resolver.node_fqn(),
-        rmw.name(),
-        input_topic_name,
-        input_type.message_type(),
-        match config.input_qos {
-            InputQos::SensorData => "sensor_data",
-            InputQos::Reliable => "reliable",
-        },
-        input_path.describe(),
-        resolver.resolve("~/evaluate"),
-        mapping,
-        options.dds.domain_id
+        "{}",
+        ready_line(&ReadyLine {
+            node_fqn: &resolver.node_fqn(),
+            rmw: rmw.name(),
+            input_topic: &input_topic_name,
+            input_type,
+            input_qos: config.input_qos,
+            input_path: input_path.describe(),
+            evaluate: &resolver.resolve("~/evaluate"),
+            mapping,
+            domain_id: options.dds.domain_id,
+        })
     );
 
     // Said at start-up when the file could not be created.
@@ -318,19 +318,12 @@ pub async fn run(
                 Ok(())
             }
             _ = diagnostics_timer.tick() => {
-                let scratch = std::mem::take(&mut reporter.scratch);
-                let snap = Snapshot::take(&lock(&state), scratch);
                 let task = TaskFigures {
                     undecodable_requests: undecodable.count,
                     model_changes,
                     model_rejection: model_rejection.as_deref(),
                 };
-                let (array, new_failure) = reporter.report(snap, &task, node.time_now_ns());
-                if let Some(failure) = new_failure {
-                    rosout!(node, LogLevel::Error, "recording stopped, outputs continue: {failure}");
-                }
-                // Wall-clock status: published, not recorded (replays cannot reproduce it).
-                lock(&state).sink.publish_unrecorded(&Output::Diagnostics(array));
+                publish_diagnostics(&node, &state, &mut reporter, &task);
                 Ok(())
             }
         };

@@ -8,7 +8,7 @@ use std::time::Instant;
 use ros2_client::log::LogLevel;
 
 use super::error::{DescriptionError, NodeError};
-use super::input::LiveSample;
+use super::live_sample::LiveSample;
 use super::live_sink::LiveSink;
 use super::startup::{ModelText, build_core};
 use super::timing::Stages;

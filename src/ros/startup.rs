@@ -1,6 +1,7 @@
 //! What the node reads before any DDS entity exists: its name and parameters, the service
 //! wire format, and the robot model with the core built on it (so a bad path or URDF is one
-//! clear error, not one after the participant's shutdown messages).
+//! clear error, not one after the participant's shutdown messages); and the line it logs
+//! once it is ready.
 
 use std::path::PathBuf;
 
@@ -8,8 +9,9 @@ use ros2_client::ServiceMapping;
 
 use super::dds::NameResolver;
 use super::error::NodeError;
+use super::params::ParameterSet;
 use super::ros_args::RosArgs;
-use crate::config::{HodynConfig, ParameterValue, params_file};
+use crate::config::{HodynConfig, InputQos, InputType, ParameterValue, params_file};
 use crate::driver::{Core, CoreFactory, model_from_urdf};
 
 /// A robot model's origin and URDF text.
@@ -47,6 +49,50 @@ pub fn service_mapping(parameter: &str, rmw_implementation: Option<&str>) -> Ser
         }
         _ => ServiceMapping::Enhanced,
     }
+}
+
+/// The service wire format from the `services.mapping` parameter and RMW_IMPLEMENTATION.
+pub(super) fn service_mapping_of(parameters: &ParameterSet) -> ServiceMapping {
+    let parameter = match parameters.get("services.mapping") {
+        Some(ParameterValue::String(s)) => s.clone(),
+        _ => "auto".into(),
+    };
+    service_mapping(
+        &parameter,
+        std::env::var("RMW_IMPLEMENTATION").ok().as_deref(),
+    )
+}
+
+/// What the node's "ready" log line says.
+pub(super) struct ReadyLine<'a> {
+    pub node_fqn: &'a str,
+    /// The middleware, as `Rmw::name` spells it.
+    pub rmw: &'static str,
+    pub input_topic: &'a str,
+    pub input_type: InputType,
+    pub input_qos: InputQos,
+    pub input_path: &'a str,
+    pub evaluate: &'a str,
+    pub mapping: ServiceMapping,
+    pub domain_id: u16,
+}
+
+pub(super) fn ready_line(r: &ReadyLine<'_>) -> String {
+    format!(
+        "{} ready on {}: input {} ({}, {}, {}), services {} ({:?} mapping), domain {}",
+        r.node_fqn,
+        r.rmw,
+        r.input_topic,
+        r.input_type.message_type(),
+        match r.input_qos {
+            InputQos::SensorData => "sensor_data",
+            InputQos::Reliable => "reliable",
+        },
+        r.input_path,
+        r.evaluate,
+        r.mapping,
+        r.domain_id
+    )
 }
 
 /// The robot model from `robot_description_file` or the `robot_description` parameter; None

@@ -4,11 +4,12 @@
 use std::collections::BTreeMap;
 use std::io::Write as _;
 use std::path::Path;
+use std::process::ExitCode;
 
 use anyhow::Context as _;
 use hodyn::bag::{BagMessage, BagReader};
 
-use super::{compared_topics, decode_json};
+use super::{ReplayArgs, compared_topics, decode_json};
 
 pub(super) fn dump_json(bag: &Path, path: &Path) -> anyhow::Result<()> {
     let reader = BagReader::open(bag)?;
@@ -170,5 +171,31 @@ fn diff_json(
                 out.push((path.to_owned(), a.to_string(), b.to_string()));
             }
         }
+    }
+}
+
+/// `--dump-json` and `--expect` on the written OUT: exit 0, or 1 on differences.
+pub fn dump_and_compare(args: &ReplayArgs) -> anyhow::Result<ExitCode> {
+    if let Some(path) = &args.dump_json {
+        dump_json(&args.out, path)?;
+    }
+    let Some(reference) = &args.expect else {
+        return Ok(ExitCode::SUCCESS);
+    };
+    let report = compare(&args.out, reference, args.tol)?;
+    if report.is_empty() {
+        eprintln!(
+            "hodyn replay: matches {} (tol {})",
+            reference.display(),
+            args.tol
+        );
+        Ok(ExitCode::SUCCESS)
+    } else {
+        eprintln!(
+            "hodyn replay: differs from {} (tol {}):\n{report}",
+            reference.display(),
+            args.tol
+        );
+        Ok(ExitCode::from(1))
     }
 }

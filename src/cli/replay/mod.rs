@@ -32,7 +32,8 @@ use std::time::Instant;
 use anyhow::{Context as _, bail};
 use hodyn::bag::schema::MESSAGE_ENCODING;
 use hodyn::bag::{
-    BagMessage, BagReader, Compression, ThreadedBagWriter, ThreadedOptions, WriteOptions,
+    BagMessage, BagReader, ChannelInfo, Compression, ThreadedBagWriter, ThreadedOptions,
+    WriteOptions,
 };
 use hodyn::config::{HodynConfig, InputType, params_file};
 use hodyn::driver::bag_sink::BagSink;
@@ -165,9 +166,17 @@ pub fn decode_json(message: &BagMessage) -> Option<anyhow::Result<serde_json::Va
     })
 }
 
-/// Runs `replay`: exit 0, 1 (differences from --expect) or 2 (error).
-pub fn run(args: &ReplayArgs) -> anyhow::Result<ExitCode> {
-    let started = Instant::now();
+/// What `replay` works with once its arguments, config, model and input are checked.
+struct Prepared {
+    reader: BagReader,
+    choice: input::InputChoice,
+    pipeline: Pipeline,
+    spline_only: bool,
+}
+
+/// Checks the arguments, loads the config and the model, opens the input and picks its topics;
+/// says on stderr what the user should know before the run (no model, a truncated input).
+fn prepare(args: &ReplayArgs) -> anyhow::Result<Prepared> {
     if !(args.tol >= 0.0 && args.tol.is_finite()) {
         bail!("--tol must be a finite number ≥ 0, got {}", args.tol);
     }
@@ -192,8 +201,7 @@ pub fn run(args: &ReplayArgs) -> anyhow::Result<ExitCode> {
         eprintln!("{note}");
     }
     config.input_type = choice.input_type;
-    let input_type_name = choice.input_type.message_type();
-    let mut pipeline = Pipeline::new(&config, model).context("pipeline configuration")?;
+    let pipeline = Pipeline::new(&config, model).context("pipeline configuration")?;
     if spline_only {
         eprintln!(
             "hodyn replay: no robot model (no robot_description_file or robot_description in the config): spline-only, no energies or torques"
@@ -205,17 +213,25 @@ pub fn run(args: &ReplayArgs) -> anyhow::Result<ExitCode> {
             args.input.display()
         );
     }
-    // The MCAP write (records, zstd) runs on its own thread, overlapping the pipeline.
-    let options = ThreadedOptions {
-        write: WriteOptions {
-            compression: args.compression,
-            ..WriteOptions::default()
-        },
-        ..ThreadedOptions::replay()
-    };
-    let writer =
-        ThreadedBagWriter::create_with(&args.out, &options).map_err(|e| anyhow::anyhow!("{e}"))?;
-    let mut sink = BagSink::new(writer);
+    Ok(Prepared {
+        reader,
+        choice,
+        pipeline,
+        spline_only,
+    })
+}
+
+/// Runs `replay`: exit 0, 1 (differences from --expect) or 2 (error).
+pub fn run(args: &ReplayArgs) -> anyhow::Result<ExitCode> {
+    let started = Instant::now();
+    let Prepared {
+        reader,
+        choice,
+        mut pipeline,
+        spline_only,
+    } = prepare(args)?;
+    let input_type_name = choice.input_type.message_type();
+    let mut sink = output_sink(args)?;
     let mut driver = Driver::for_input(choice.input_type);
     let progress = progress_bar(reader.message_count());
     let mut samples_in = 0u64;
@@ -245,17 +261,7 @@ pub fn run(args: &ReplayArgs) -> anyhow::Result<ExitCode> {
         samples_in += 1;
         let channel = &message.channel;
         if !input_channels.contains(&channel.id) {
-            let schema_text = channel
-                .schema
-                .as_ref()
-                .map(|s| String::from_utf8_lossy(&s.data).into_owned())
-                .unwrap_or_default();
-            sink.writer().add_topic_raw(
-                &channel.topic,
-                input_type_name,
-                &schema_text,
-                &channel.metadata,
-            )?;
+            add_input_topic(&mut sink, channel, input_type_name)?;
             input_channels.push(channel.id);
         }
         sink.set_input_topic(&channel.topic);
@@ -302,22 +308,12 @@ pub fn run(args: &ReplayArgs) -> anyhow::Result<ExitCode> {
         eprintln!("hodyn replay: warning: input ends early: {err}");
     }
     if !joints_match && !input_joints.is_empty() {
-        bail!(
-            "none of the input's joints ({}) is one of the {} joints ({}): every sample was rejected; \
-             give a --config whose robot model (or `joints`) names the recorded joints{}",
-            list_joints(&input_joints),
-            if spline_only {
-                "config's `joints`"
-            } else {
-                "robot model's"
-            },
-            list_joints(&configured_joints),
-            if args.input_topic.is_none() {
-                ", or pick the arm's topic with --input-topic"
-            } else {
-                ""
-            }
-        );
+        return Err(no_joint_matched(
+            &input_joints,
+            &configured_joints,
+            spline_only,
+            args.input_topic.is_none(),
+        ));
     }
     if samples_in == 0 {
         eprintln!(
@@ -334,30 +330,70 @@ pub fn run(args: &ReplayArgs) -> anyhow::Result<ExitCode> {
         "{}",
         summary(&pipeline, samples_in, &per_topic, started, &args.out)
     );
-    if let Some(path) = &args.dump_json {
-        compare::dump_json(&args.out, path)?;
-    }
-    match &args.expect {
-        None => Ok(ExitCode::SUCCESS),
-        Some(reference) => {
-            let report = compare::compare(&args.out, reference, args.tol)?;
-            if report.is_empty() {
-                eprintln!(
-                    "hodyn replay: matches {} (tol {})",
-                    reference.display(),
-                    args.tol
-                );
-                Ok(ExitCode::SUCCESS)
-            } else {
-                eprintln!(
-                    "hodyn replay: differs from {} (tol {}):\n{report}",
-                    reference.display(),
-                    args.tol
-                );
-                Ok(ExitCode::from(1))
-            }
+    compare::dump_and_compare(args)
+}
+
+/// OUT: a file behind the threaded writer.
+type FileSink = BagSink<std::io::BufWriter<std::fs::File>>;
+
+/// The output file behind a threaded writer: the MCAP write (records, zstd) runs on its own
+/// thread, overlapping the pipeline.
+fn output_sink(args: &ReplayArgs) -> anyhow::Result<FileSink> {
+    let options = ThreadedOptions {
+        write: WriteOptions {
+            compression: args.compression,
+            ..WriteOptions::default()
+        },
+        ..ThreadedOptions::replay()
+    };
+    let writer =
+        ThreadedBagWriter::create_with(&args.out, &options).map_err(|e| anyhow::anyhow!("{e}"))?;
+    Ok(BagSink::new(writer))
+}
+
+/// Registers an input channel in OUT with its schema as recorded.
+fn add_input_topic(
+    sink: &mut FileSink,
+    channel: &ChannelInfo,
+    input_type_name: &str,
+) -> anyhow::Result<()> {
+    let schema_text = channel
+        .schema
+        .as_ref()
+        .map(|s| String::from_utf8_lossy(&s.data).into_owned())
+        .unwrap_or_default();
+    sink.writer().add_topic_raw(
+        &channel.topic,
+        input_type_name,
+        &schema_text,
+        &channel.metadata,
+    )?;
+    Ok(())
+}
+
+/// The error of a recording none of whose samples names a configured joint.
+fn no_joint_matched(
+    input_joints: &[String],
+    configured_joints: &[String],
+    spline_only: bool,
+    any_topic: bool,
+) -> anyhow::Error {
+    anyhow::anyhow!(
+        "none of the input's joints ({}) is one of the {} joints ({}): every sample was rejected; \
+         give a --config whose robot model (or `joints`) names the recorded joints{}",
+        list_joints(input_joints),
+        if spline_only {
+            "config's `joints`"
+        } else {
+            "robot model's"
+        },
+        list_joints(configured_joints),
+        if any_topic {
+            ", or pick the arm's topic with --input-topic"
+        } else {
+            ""
         }
-    }
+    )
 }
 
 /// Most distinct input joint names kept for the no-match error.
