@@ -4,6 +4,7 @@
 //! names.
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
+use std::path::PathBuf;
 use std::process::Command;
 use std::sync::Mutex;
 
@@ -16,21 +17,7 @@ static ONE_DEMO_AT_A_TIME: Mutex<()> = Mutex::new(());
 #[test]
 fn demo_runs_records_and_replays_identically() {
     let _one = ONE_DEMO_AT_A_TIME.lock().unwrap_or_else(|e| e.into_inner());
-    let dir = std::env::temp_dir().join(format!("hodyn-demo-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).expect("temp dir");
-    let record = dir.join("demo.mcap");
-    let out = Command::new(env!("CARGO_BIN_EXE_hodyn"))
-        .args(["demo", "--robot", "two-tr", "--seconds", "2", "--record"])
-        .arg(&record)
-        .env_remove("ROS_DOMAIN_ID")
-        .output()
-        .expect("hodyn demo runs");
-    let stdout = String::from_utf8_lossy(&out.stdout);
-    assert!(
-        out.status.success(),
-        "{stdout}\n{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    let (dir, record, stdout) = run_demo("hodyn-demo", &["--robot", "two-tr", "--seconds", "2"]);
     // "samples: N published by the sensor, M received by the node, 0 rejected"
     let line = stdout
         .lines()
@@ -55,27 +42,9 @@ fn demo_runs_records_and_replays_identically() {
 #[test]
 fn demo_with_joint_states_estimates_jerk_and_replays_identically() {
     let _one = ONE_DEMO_AT_A_TIME.lock().unwrap_or_else(|e| e.into_inner());
-    let dir = std::env::temp_dir().join(format!("hodyn-demo-js-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).expect("temp dir");
-    let record = dir.join("demo.mcap");
-    let out = Command::new(env!("CARGO_BIN_EXE_hodyn"))
-        .args([
-            "demo",
-            "--input",
-            "joint-states",
-            "--seconds",
-            "2.5",
-            "--record",
-        ])
-        .arg(&record)
-        .env_remove("ROS_DOMAIN_ID")
-        .output()
-        .expect("hodyn demo runs");
-    let stdout = String::from_utf8_lossy(&out.stdout);
-    assert!(
-        out.status.success(),
-        "{stdout}\n{}",
-        String::from_utf8_lossy(&out.stderr)
+    let (dir, record, stdout) = run_demo(
+        "hodyn-demo-js",
+        &["--input", "joint-states", "--seconds", "2.5"],
     );
     let numbers_of = |prefix: &str| -> Vec<f64> {
         let line = stdout
@@ -108,24 +77,42 @@ fn demo_with_joint_states_estimates_jerk_and_replays_identically() {
 #[test]
 fn two_tr_demo_with_joint_states_replays_identically() {
     let _one = ONE_DEMO_AT_A_TIME.lock().unwrap_or_else(|e| e.into_inner());
-    let dir = std::env::temp_dir().join(format!("hodyn-demo-js-2tr-{}", std::process::id()));
+    let (dir, record, stdout) = run_demo(
+        "hodyn-demo-js-2tr",
+        &[
+            "--robot",
+            "two-tr",
+            "--input",
+            "joint-states",
+            "--seconds",
+            "1.5",
+        ],
+    );
+    replay_as_the_demo_says(&stdout, &record, &dir);
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// Runs `hodyn demo ARGS --record DIR/demo.mcap` in a new scratch DIR named after `name`, on a
+/// private domain; it must succeed. Returns DIR, the recording and the demo's stdout.
+fn run_demo(name: &str, args: &[&str]) -> (PathBuf, PathBuf, String) {
+    let dir = std::env::temp_dir().join(format!("{name}-{}", std::process::id()));
     std::fs::create_dir_all(&dir).expect("temp dir");
     let record = dir.join("demo.mcap");
     let out = Command::new(env!("CARGO_BIN_EXE_hodyn"))
-        .args(["demo", "--robot", "two-tr", "--input", "joint-states"])
-        .args(["--seconds", "1.5", "--record"])
+        .arg("demo")
+        .args(args)
+        .arg("--record")
         .arg(&record)
         .env_remove("ROS_DOMAIN_ID")
         .output()
         .expect("hodyn demo runs");
-    let stdout = String::from_utf8_lossy(&out.stdout);
+    let stdout = String::from_utf8_lossy(&out.stdout).into_owned();
     assert!(
         out.status.success(),
         "{stdout}\n{}",
         String::from_utf8_lossy(&out.stderr)
     );
-    replay_as_the_demo_says(&stdout, &record, &dir);
-    let _ = std::fs::remove_dir_all(&dir);
+    (dir, record, stdout)
 }
 
 /// Runs the replay command the demo's summary prints ("replay it from the repository root with
