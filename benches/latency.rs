@@ -6,9 +6,11 @@
 //!
 //! A third path is the node's shape without its work: a relay process that republishes each
 //! sample (two DDS hops, like sample → node → output), so the node's own cost is the
-//! difference to it. Two nodes run: the default input thread (`/bench`) and, for comparison,
-//! a variant (`/bench_task`): the spinning input thread (`HODYN_INPUT_PATH=spin`, the default;
-//! `HODYN_BENCH_COMPARE=spin|thread`), with `HODYN_BENCH_COMPARE_PARAMS="cpu_affinity:=[1]"`.
+//! difference to it. Two nodes run: the default input wait (`/bench`, `input.wait: adaptive`)
+//! and, for comparison, a variant (`/bench_task`): the blocking input thread
+//! (`HODYN_INPUT_PATH=thread`, the default; `HODYN_BENCH_COMPARE=thread|spin|adaptive`), with
+//! e.g. `HODYN_BENCH_COMPARE_PARAMS="cpu_affinity:=[1]"`. Each node's input thread's CPU
+//! (share of one core while its own rounds run) is printed too: the price of the latency.
 //! The paths alternate in 1 s rounds (raw, relay, node, compared node, raw, …) so all see
 //! the same machine load. Each sample's send instant is stored before it is published; a publishing
 //! thread paces the stream (sleep, then spin the last 150 µs), receivers are tokio tasks.
@@ -158,9 +160,9 @@ async fn bench() {
     let relay_out = subscription::<JointAccelerations>(&mut b, "/relay/out");
 
     let node = spawn_node(&dds, "/bench", None);
-    // The second node: its input path (HODYN_BENCH_COMPARE: `spin`, the default, or
-    // `thread`) and extra parameters (HODYN_BENCH_COMPARE_PARAMS, e.g. "cpu_affinity:=[1]").
-    let compare_path = std::env::var("HODYN_BENCH_COMPARE").unwrap_or_else(|_| "spin".into());
+    // The second node: its input path (HODYN_BENCH_COMPARE: `thread`, the default, `spin` or
+    // `adaptive`) and extra parameters (HODYN_BENCH_COMPARE_PARAMS, e.g. "cpu_affinity:=[1]").
+    let compare_path = std::env::var("HODYN_BENCH_COMPARE").unwrap_or_else(|_| "thread".into());
     let compare_params: Vec<String> = std::env::var("HODYN_BENCH_COMPARE_PARAMS")
         .map(|v| v.split_whitespace().map(String::from).collect())
         .unwrap_or_default();
@@ -283,20 +285,29 @@ async fn bench() {
         base,
     };
     let mut failures = 0;
+    // Input-thread CPU of each node during its own rounds: (ticks, seconds).
+    let (node_pid, task_pid) = (node.id(), node_task.id());
+    let mut input_cpu = [(0u64, 0.0f64); 2];
     for r in 0..rounds {
         let first = r * PER_ROUND;
-        for (publisher, sent) in [
-            (&raw_pub, &sent_raw),
-            (&relay_in, &sent_relay),
-            (&input, &sent_node),
-            (&input_t, &sent_task),
+        for (publisher, sent, pid) in [
+            (&raw_pub, &sent_raw, None),
+            (&relay_in, &sent_relay, None),
+            (&input, &sent_node, Some((0, node_pid))),
+            (&input_t, &sent_task, Some((1, task_pid))),
         ] {
+            let before = pid.map(|(_, pid)| (input_thread_ticks(pid), Instant::now()));
             failures += tokio::task::block_in_place(|| {
                 publish_paced(publisher, first, PER_ROUND, pacing, &names, sent)
             });
+            if let (Some((k, pid)), Some((ticks, at))) = (pid, before) {
+                input_cpu[k].0 += input_thread_ticks(pid).saturating_sub(ticks);
+                input_cpu[k].1 += at.elapsed().as_secs_f64();
+            }
             tokio::time::sleep(Duration::from_millis(100)).await;
         }
     }
+    let cpu_share = |k: usize| input_cpu[k].0 as f64 / 100.0 / input_cpu[k].1.max(1e-9);
     tokio::time::sleep(Duration::from_secs(1)).await;
     let _ = stop.send(true);
     let raw = latencies_us(&raw_rx.await.expect("raw receiver"), &sent_raw);
@@ -385,9 +396,14 @@ async fn bench() {
     );
     println!("node: {}", report.summary);
     println!("node: {}", report.stages);
+    println!(
+        "input thread CPU during its rounds (share of one core): default {:.0} %, {compare} {:.0} %",
+        cpu_share(0) * 100.0,
+        cpu_share(1) * 100.0
+    );
     let (t50, t99) = (quantile(&task_states, 0.5), quantile(&task_states, 0.99));
     println!(
-        "estimated_joint_states, input thread vs {compare}: p50 {:.2}× ({:+.0} µs), \
+        "estimated_joint_states, default vs {compare}: p50 {:.2}× ({:+.0} µs), \
          p99 {:.2}× ({:+.0} µs)",
         n50 / t50,
         n50 - t50,
@@ -400,6 +416,14 @@ async fn bench() {
         println!("load average at the end: {}", load.trim());
     }
     remove_node_binary_copy();
+}
+
+/// CPU ticks (1/100 s) of a node's input thread so far.
+fn input_thread_ticks(pid: u32) -> u64 {
+    thread_ticks(pid)
+        .into_iter()
+        .find(|(name, _)| name == "hodyn-input")
+        .map_or(0, |(_, ticks)| ticks)
 }
 
 /// The CDR size of a message (the table states the payload size).

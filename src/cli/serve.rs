@@ -140,8 +140,11 @@ pub fn run(args: ServeArgs) -> anyhow::Result<ExitCode> {
             .map(|s| format!("{} {:.0}/{:.0}", s.name, s.p50_us, s.p99_us))
             .collect();
         eprintln!(
-            "hodyn serve stages (p50/p99 µs over the last samples): {}",
-            stages.join(", ")
+            "hodyn serve stages (p50/p99 µs over the last samples): {}; {} of {} samples taken \
+             while the input thread polled",
+            stages.join(", "),
+            summary.taken_while_polling,
+            summary.received
         );
     }
     runtime.shutdown_timeout(std::time::Duration::from_millis(500));

@@ -91,6 +91,9 @@ pub enum InputWait {
     Block,
     /// Poll the reader without sleeping: saves the thread wake-up, burns one core.
     Spin,
+    /// Sleep, but wake shortly before the next sample is due (from the recent arrivals) and
+    /// poll until it is in: most of the wake-up saved, a fraction of a core spent.
+    Adaptive,
 }
 
 /// The typed parameters. Built only through [`HodynConfig::from_parameters`], which checks them.
@@ -209,7 +212,11 @@ impl HodynConfig {
         )?;
         let input_wait = v.choice(
             "input.wait",
-            &[("block", InputWait::Block), ("spin", InputWait::Spin)],
+            &[
+                ("block", InputWait::Block),
+                ("spin", InputWait::Spin),
+                ("adaptive", InputWait::Adaptive),
+            ],
         )?;
         let initial_position = v.initial_state("initial.position", joints.len())?;
         let initial_velocity = v.initial_state("initial.velocity", joints.len())?;

@@ -197,8 +197,8 @@ pub const PARAMETERS: &[ParameterSpec] = &[
     },
     ParameterSpec {
         name: "input.wait",
-        default: || ParameterValue::String("block".into()),
-        description: "how the input thread waits for samples: block (sleeps until one arrives) | spin (polls without sleeping: ~20-40 us lower latency on an idle machine, costs one whole core; for an isolated core)",
+        default: || ParameterValue::String("adaptive".into()),
+        description: "how the input thread waits for samples: block (sleeps until one arrives) | adaptive (sleeps, but wakes shortly before the next sample is due, from the recent arrivals, and polls until it comes; irregular input falls back to block) | spin (polls without sleeping, costs one whole core; for an isolated core); latency and CPU of each: docs/benchmarks.md#live-latency",
         read_only: true,
     },
     ParameterSpec {

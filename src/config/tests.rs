@@ -8,7 +8,7 @@ fn defaults_are_valid_and_match_the_design() {
     assert_eq!(c.spline_start, EndKind::Jerk);
     assert_eq!(c.gravity, [0.0, 0.0, -9.81]);
     assert_eq!(c.input_qos, InputQos::SensorData);
-    assert_eq!(c.input_wait, InputWait::Block);
+    assert_eq!(c.input_wait, InputWait::Adaptive);
     assert_eq!(c.output_rate_hz, 0.0);
 }
 

@@ -2,6 +2,7 @@
 //! services over ros2-client.
 
 pub mod affinity;
+mod arrival;
 pub mod dds;
 mod diagnostics;
 mod entities;

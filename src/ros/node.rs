@@ -72,6 +72,8 @@ pub struct NodeOptionsHodyn {
 #[derive(Clone, Debug, Default)]
 pub struct RunSummary {
     pub received: u64,
+    /// Of those, taken while the input thread polled (`input.wait`: spin, adaptive).
+    pub taken_while_polling: u64,
     pub rejected: u64,
     pub published: u64,
     pub publish_errors: u64,
@@ -481,6 +483,7 @@ fn finish(st: &mut Processing) -> Result<RunSummary, NodeError> {
         .map_or((0.0, 0.0), |s| (s.p50_us, s.p99_us));
     Ok(RunSummary {
         received: st.received,
+        taken_while_polling: st.taken_while_polling,
         rejected: st.rejected,
         published: st.sink.published,
         publish_errors: st.sink.errors + st.driver.encode_errors(),

@@ -35,6 +35,9 @@ pub(super) struct Processing {
     pub(super) sink: LiveSink,
     pub(super) stages: Stages,
     pub(super) received: u64,
+    /// Samples the input thread took while it was polling (`input.wait: spin`, or inside an
+    /// `adaptive` window), not woken by the reader.
+    pub(super) taken_while_polling: u64,
     pub(super) rejected: u64,
     /// Held samples later rejected as stamp outliers (counted by the core), for the log's
     /// rate limit.
@@ -74,6 +77,7 @@ impl Processing {
             sink,
             stages: Stages::new(),
             received: 0,
+            taken_while_polling: 0,
             rejected: 0,
             deferred_rejections: 0,
             said_spline_only: false,

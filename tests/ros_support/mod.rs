@@ -114,18 +114,21 @@ pub fn subscription<T: ros2_client::Message + hodyn::msgs::RosMessage>(
 /// comparisons), else a private copy of this build's binary (the shared target directory's
 /// binary may be rebuilt by another checkout while a long run is under way).
 pub fn node_binary() -> std::path::PathBuf {
-    static COPY: std::sync::OnceLock<std::path::PathBuf> = std::sync::OnceLock::new();
+    static COPYING: std::sync::Mutex<()> = std::sync::Mutex::new(());
     if let Ok(path) = std::env::var("HODYN_NODE_BIN") {
         return path.into();
     }
-    COPY.get_or_init(|| {
-        let dir = std::env::temp_dir().join(format!("hodyn-node-bin-{}", std::process::id()));
+    let dir = std::env::temp_dir().join(format!("hodyn-node-bin-{}", std::process::id()));
+    let copy = dir.join("hodyn");
+    // (Made again after a test's `run_with_node` removed it, for the next test of the binary.)
+    let _one = COPYING.lock().unwrap_or_else(|e| e.into_inner());
+    if !copy.exists() {
         std::fs::create_dir_all(&dir).expect("temp dir");
-        let copy = dir.join("hodyn");
-        std::fs::copy(env!("CARGO_BIN_EXE_hodyn"), &copy).expect("copy of the hodyn binary");
-        copy
-    })
-    .clone()
+        let partial = dir.join("hodyn.partial");
+        std::fs::copy(env!("CARGO_BIN_EXE_hodyn"), &partial).expect("copy of the hodyn binary");
+        std::fs::rename(&partial, &copy).expect("copy of the hodyn binary in place");
+    }
+    copy
 }
 
 /// Removes the private copy of the binary (end of a run).
