@@ -44,6 +44,11 @@ pub trait AccelerationSpline {
     fn settled_count(&self) -> usize;
     /// Knots settled by the hard cap on unsettled knots rather than by the tolerance.
     fn forced_settle_count(&self) -> u64;
+    /// Whether a knot's value never changes after its push (exact interpolation: the value is
+    /// the sample), so the stream may keep terms built from values and spacings alone.
+    fn values_are_final(&self) -> bool {
+        false
+    }
     /// Fitted acceleration q'' at `knot` (the sample itself when interpolating).
     fn value(&self, knot: usize, joint: usize) -> f64 {
         self.values_at(knot)[joint]
@@ -281,6 +286,10 @@ impl InterpolatingSpline {
 impl AccelerationSpline for InterpolatingSpline {
     fn joint_count(&self) -> usize {
         self.joints
+    }
+
+    fn values_are_final(&self) -> bool {
+        true
     }
 
     fn push(&mut self, spacing_s: f64, samples: &[f64]) -> Result<(), SplineError> {

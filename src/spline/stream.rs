@@ -41,6 +41,11 @@ pub struct QuinticStream<S: AccelerationSpline = InterpolatingSpline> {
     ring: SpanRing,
     outbox: SpanRing,
     lag_output: Vec<Derivatives>,
+    /// Per segment (right knot number modulo the stamp ring) and joint, the parts of the q
+    /// and q' increments that depend on values and spacing only (see `value_terms_of`); kept
+    /// from the push on when the solver's values are final, else refilled per output.
+    value_terms: Vec<[f64; 2]>,
+    values_final: bool,
     lag_stamp_ns: Option<i64>,
     dropped_total: u64,
     lost_total: u64,
@@ -113,6 +118,7 @@ impl<S: AccelerationSpline> QuinticStream<S> {
             }
         }
         let stamp_capacity = (config.max_unsettled + config.lag_samples + 4).next_power_of_two();
+        let values_final = solver.values_are_final();
         Ok(Self {
             solver,
             joints,
@@ -124,6 +130,8 @@ impl<S: AccelerationSpline> QuinticStream<S> {
             ring: SpanRing::new(joints, config.window),
             outbox: SpanRing::new(joints, config.max_unsettled + 4),
             lag_output: vec![[0.0; 6]; joints],
+            value_terms: vec![[0.0; 2]; stamp_capacity * joints],
+            values_final,
             lag_stamp_ns: None,
             dropped_total: 0,
             lost_total: 0,
@@ -194,6 +202,9 @@ impl<S: AccelerationSpline> QuinticStream<S> {
         let slot = knot & (self.stamps_ns.len() - 1);
         self.stamps_ns[slot] = stamp_ns;
         self.last_stamp_ns = Some(stamp_ns);
+        if self.values_final && knot > 0 {
+            self.fill_value_terms(knot);
+        }
         let mut outcome = PushOutcome::default();
         if self.solver.knot_count() < self.solver.min_knots() {
             self.lag_stamp_ns = None;
@@ -292,6 +303,11 @@ impl<S: AccelerationSpline> QuinticStream<S> {
         let stamp_ns = self.stamp(knot);
         let mut out = std::mem::take(&mut self.lag_output);
         if knot >= self.finalized_knot {
+            if !self.values_final {
+                for segment in self.finalized_knot + 1..=knot {
+                    self.fill_value_terms(segment);
+                }
+            }
             self.provisional_knot_derivatives(knot, &mut out);
             self.lag_stamp_ns = Some(stamp_ns);
         } else if self.evaluate(stamp_ns, &mut out).is_ok() {
@@ -300,8 +316,26 @@ impl<S: AccelerationSpline> QuinticStream<S> {
         self.lag_output = out;
     }
 
+    /// The value terms of `segment` (right knot number) for every joint: h²(2a₀ + a₁)/6 of
+    /// the q increment and h(a₀ + a₁)/2 of the q' increment
+    /// (docs/design.md#the-acceleration-spline), evaluated as the increments always were, so
+    /// keeping them changes no bit of the output.
+    fn fill_value_terms(&mut self, segment: usize) {
+        let s = &self.solver;
+        let h = s.spacing(segment);
+        let h2 = h * h;
+        let (a0, a1) = (s.values_at(segment - 1), s.values_at(segment));
+        let row = (segment & (self.stamps_ns.len() - 1)) * self.joints;
+        let terms = &mut self.value_terms[row..row + self.joints];
+        for (t, (&a0, &a1)) in terms.iter_mut().zip(a0.iter().zip(a1)) {
+            // (× 0.5 is ÷ 2 exactly, bit for bit, without a division.)
+            *t = [h2 * (2.0 * a0 + a1) / 6.0, h * (a0 + a1) * 0.5];
+        }
+    }
+
     /// Derivatives at a knot of the provisional tail (the per-push output path): q and q'
-    /// by closed-form segment increments from the last settled knot, joints innermost.
+    /// by closed-form segment increments from the last settled knot, joints innermost; the
+    /// value terms of each segment are in `value_terms`.
     fn provisional_knot_derivatives(&self, knot: usize, out: &mut [Derivatives]) {
         let s = &self.solver;
         for (j, d) in out.iter_mut().enumerate() {
@@ -310,18 +344,18 @@ impl<S: AccelerationSpline> QuinticStream<S> {
         }
         for segment in self.finalized_knot + 1..=knot {
             let h = s.spacing(segment);
-            let (h2, h3_24) = (h * h, h * h * h / 24.0);
-            let h4_360 = h2 * h2 / 360.0;
-            let (a0, a1) = (s.values_at(segment - 1), s.values_at(segment));
+            let h3_24 = h * h * h / 24.0;
+            let h4_360 = h * h * (h * h) / 360.0;
             let (m0, m1) = (s.snaps_at(segment - 1), s.snaps_at(segment));
+            let row = (segment & (self.stamps_ns.len() - 1)) * self.joints;
+            let terms = &self.value_terms[row..row + self.joints];
             // (Zipped rows: no bounds check per joint on this per-push path.)
-            let knots = a0.iter().zip(a1).zip(m0.iter().zip(m1));
-            for (d, ((&a0, &a1), (&m0, &m1))) in out.iter_mut().zip(knots) {
+            let knots = terms.iter().zip(m0.iter().zip(m1));
+            for (d, (&[value_q, value_v], (&m0, &m1))) in out.iter_mut().zip(knots) {
                 // q(h) − q(0) and q'(h) − q'(0) of the segment quintic
                 // (docs/design.md#the-acceleration-spline).
-                d[0] += d[1] * h + h2 * (2.0 * a0 + a1) / 6.0 - h4_360 * (8.0 * m0 + 7.0 * m1);
-                // (× 0.5 is ÷ 2 exactly, bit for bit, without a division.)
-                d[1] += h * (a0 + a1) * 0.5 - h3_24 * (m0 + m1);
+                d[0] += d[1] * h + value_q - h4_360 * (8.0 * m0 + 7.0 * m1);
+                d[1] += value_v - h3_24 * (m0 + m1);
             }
         }
         let newest = s.knot_count() - 1;
