@@ -17,25 +17,30 @@ fi
 echo "== cargo fmt --check"
 cargo fmt --all --check
 
+# The opt-in Zenoh backend (feature `zenoh`, docs/zenoh.md) is built, linted and tested here
+# too; HODYN_ZENOH=0 leaves it out (no Zenoh build: ~7 min less cold).
+zenoh="${HODYN_ZENOH:-1}"
+export HODYN_ZENOH="$zenoh"
+lint_features=()
+[ "$zenoh" = 1 ] && lint_features=(--features zenoh)
+
 # Lints (Cargo.toml [lints]), warnings are errors, on every target: the library and the binary
 # may not unwrap; tests, benches and examples may unwrap their own fixtures (each such crate root
-# says so with `#![allow(clippy::unwrap_used, clippy::expect_used)]`). One pass over the default
-# features: 181 s cold here. The opt-in Zenoh backend (feature `zenoh`, docs/zenoh.md) is linted
-# and tested in the HODYN_ZENOH=1 step below: checking its ~250 extra crates as well took this
-# step to 503 s and the whole command past 30 minutes.
-echo "== cargo clippy (all targets, locked, -D warnings)"
-cargo clippy --all-targets --locked -- -D warnings
+# says so with `#![allow(clippy::unwrap_used, clippy::expect_used)]`). One pass: with the Zenoh
+# feature it covers every line (the feature only adds code), at the price of checking its ~250
+# crates too.
+echo "== cargo clippy (all targets, locked, -D warnings${lint_features:+, --features zenoh})"
+cargo clippy --all-targets --locked "${lint_features[@]}" -- -D warnings
 
 echo "== cargo test (release, locked)"
 cargo test --release --locked
 
-if [ "${HODYN_ZENOH:-0}" = 1 ]; then
-    echo "== cargo clippy with the zenoh feature (HODYN_ZENOH=1; all targets, -D warnings)"
-    cargo clippy --all-targets --locked --features zenoh -- -D warnings
-    echo "== the node on Zenoh (HODYN_ZENOH=1: release build with the zenoh feature)"
+if [ "$zenoh" = 1 ]; then
+    # The same binary as the interop suite's Zenoh tests below (both build `--features zenoh`).
+    echo "== the node on Zenoh (release build with the zenoh feature)"
     cargo test --release --locked --features zenoh --test zenoh_node
 else
-    echo "== the node on Zenoh: not run (HODYN_ZENOH=1 runs it; docs/zenoh.md)"
+    echo "== the node on Zenoh: SKIPPED (HODYN_ZENOH=0; docs/zenoh.md)"
 fi
 
 # Bounded fuzzing of every target (docs/testing.md): a cold build in its own target dir

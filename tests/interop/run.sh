@@ -17,9 +17,11 @@ cd "$repo"
 
 "$here/setup.sh"
 
-# HODYN_ZENOH=1: the binary with the Zenoh backend, for test_zenoh.py (docs/zenoh.md).
+# The binary with the Zenoh backend, for test_zenoh.py (docs/zenoh.md); HODYN_ZENOH=0: without
+# it (test_zenoh.py is then reported as skipped).
+export HODYN_ZENOH="${HODYN_ZENOH:-1}"
 features=()
-[ "${HODYN_ZENOH:-0}" = 1 ] && features=(--features zenoh)
+[ "$HODYN_ZENOH" = 1 ] && features=(--features zenoh)
 echo "interop: cargo build --release --locked ${features[*]}"
 cargo build --release --locked --quiet "${features[@]}"
 target_dir="${CARGO_TARGET_DIR:-$repo/target}"

@@ -39,11 +39,11 @@ from zenoh_helpers import (
     wait_until,
 )
 
-# The binary under test has the Zenoh backend only when tests/interop/run.sh built it with
-# HODYN_ZENOH=1 (the feature is opt-in: docs/zenoh.md); reported as skipped otherwise.
+# tests/interop/run.sh builds the binary under test with the Zenoh backend unless HODYN_ZENOH=0
+# (the feature is opt-in for users: docs/zenoh.md); reported as skipped then.
 pytestmark = pytest.mark.skipif(
     os.environ.get("HODYN_ZENOH") != "1",
-    reason="the Zenoh backend is built only with HODYN_ZENOH=1 (docs/zenoh.md)",
+    reason="the binary under test was built without the Zenoh backend (HODYN_ZENOH=0, docs/zenoh.md)",
 )
 
 NS = "/ztest"
