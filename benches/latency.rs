@@ -18,12 +18,19 @@
 //! `estimated_joint_states` (its last per-sample estimate, published after the torques);
 //! `segments` are left out: a segment is published when it settles, ~18 samples later by design.
 //!
+//! With `--features zenoh` a third node runs on Zenoh (`RMW_IMPLEMENTATION=rmw_zenoh_cpp`,
+//! through a router in the bench process, all on 127.0.0.1, scouting off), fed by a
+//! ros2-client Zenoh peer in rounds of its own: the same measurement over the other transport.
+//!
 //! `cargo bench --bench latency` (5 rounds; HODYN_BENCH_SHORT=1: 1 round; HODYN_BENCH_ROUNDS=N).
 //! The sustained 10 kHz load test is tests/ros_load.rs.
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
 #[path = "../tests/ros_support/mod.rs"]
 mod ros_support;
+#[cfg(feature = "zenoh")]
+#[path = "../tests/zenoh_support/mod.rs"]
+mod zenoh_support;
 
 use std::sync::Arc;
 use std::sync::atomic::{AtomicU64, Ordering};
@@ -241,6 +248,8 @@ async fn bench() {
             tokio::time::sleep(Duration::from_millis(10)).await;
         }
     }
+    #[cfg(feature = "zenoh")]
+    let zenoh = tokio::task::block_in_place(|| ZenohPath::start(dds.domain_id, &names));
     tokio::time::sleep(Duration::from_millis(500)).await;
 
     let total = (rounds * PER_ROUND) as usize;
@@ -250,6 +259,19 @@ async fn bench() {
     let sent_relay: Arc<Vec<AtomicU64>> = Arc::new((0..total).map(|_| AtomicU64::new(0)).collect());
     let sent_task: Arc<Vec<AtomicU64>> = Arc::new((0..total).map(|_| AtomicU64::new(0)).collect());
     let (stop, stopped) = tokio::sync::watch::channel(false);
+    #[cfg(feature = "zenoh")]
+    let (zenoh_input, zenoh_node, sent_zenoh, zenoh_rx) = {
+        let ZenohPath {
+            _router,
+            _context,
+            node,
+            input,
+            derivatives,
+        } = zenoh;
+        let sent: Arc<Vec<AtomicU64>> = Arc::new((0..total).map(|_| AtomicU64::new(0)).collect());
+        let rx = spawn_zenoh_receiver(derivatives, base, stopped.clone());
+        (input, (node, _router, _context), sent, rx)
+    };
     let raw_rx = spawn_receiver(raw_sub, base, stopped.clone(), |m: &JointAccelerations| {
         index_of(m.header.stamp.as_nanos(), PERIOD_NS)
     });
@@ -306,6 +328,14 @@ async fn bench() {
             }
             tokio::time::sleep(Duration::from_millis(100)).await;
         }
+        #[cfg(feature = "zenoh")]
+        {
+            let publish = |m: JointAccelerations| zenoh_input.publish(m).is_ok();
+            failures += tokio::task::block_in_place(|| {
+                publish_paced_with(publish, first, PER_ROUND, pacing, &names, &sent_zenoh)
+            });
+            tokio::time::sleep(Duration::from_millis(100)).await;
+        }
     }
     let cpu_share = |k: usize| input_cpu[k].0 as f64 / 100.0 / input_cpu[k].1.max(1e-9);
     tokio::time::sleep(Duration::from_secs(1)).await;
@@ -326,6 +356,14 @@ async fn bench() {
     );
     let report = stop_node(node);
     let report_task = stop_node(node_task);
+    #[cfg(feature = "zenoh")]
+    let (zenoh_first, zenoh_report) = {
+        let first = latencies_us(&zenoh_rx.await.expect("zenoh receiver"), &sent_zenoh);
+        let (node, router, context) = zenoh_node;
+        let report = stop_node(node);
+        drop((context, router));
+        (first, report)
+    };
 
     println!(
         "| path (1 kHz, {} joints, {size} B input) | received / sent | p50 µs | p90 µs | p99 µs | max µs |",
@@ -376,6 +414,15 @@ async fn bench() {
             total - 1
         )
     );
+    #[cfg(feature = "zenoh")]
+    println!(
+        "{}",
+        row(
+            "sample → hodyn serve on Zenoh (router in this process) → joint_higher_derivatives (first output)",
+            &zenoh_first,
+            total - 1
+        )
+    );
     let (raw50, raw99) = (quantile(&raw, 0.5), quantile(&raw, 0.99));
     let (r50, r99) = (quantile(&relayed, 0.5), quantile(&relayed, 0.99));
     let (n50, n99) = (quantile(&e2e_states, 0.5), quantile(&e2e_states, 0.99));
@@ -412,6 +459,11 @@ async fn bench() {
     );
     println!("node ({compare}): {}", report_task.summary);
     println!("node ({compare}): {}", report_task.stages);
+    #[cfg(feature = "zenoh")]
+    {
+        println!("node (Zenoh): {}", zenoh_report.summary);
+        println!("node (Zenoh): {}", zenoh_report.stages);
+    }
     if let Ok(load) = std::fs::read_to_string("/proc/loadavg") {
         println!("load average at the end: {}", load.trim());
     }
@@ -429,4 +481,83 @@ fn input_thread_ticks(pid: u32) -> u64 {
 /// The CDR size of a message (the table states the payload size).
 fn cdr_len<T: hodyn::msgs::RosMessage>(msg: &T) -> usize {
     hodyn::msgs::encode_cdr(msg).map(|v| v.len()).unwrap_or(0)
+}
+
+/// The node on Zenoh, its peer's input publisher and the receiver of its first output.
+#[cfg(feature = "zenoh")]
+struct ZenohPath {
+    _router: zenoh::Session,
+    _context: ros2_client::zenoh::Context,
+    node: std::process::Child,
+    input: ros2_client::zenoh::Publisher<JointAccelerations>,
+    derivatives: ros2_client::zenoh::Subscription<JointHigherDerivatives>,
+}
+
+#[cfg(feature = "zenoh")]
+impl ZenohPath {
+    /// Router, peer and node up, and one output back from a warm-up sample (stamped before the
+    /// measured ones: the node's subscription exists once its session is up).
+    fn start(domain_id: u16, names: &[String]) -> Self {
+        use zenoh_support::*;
+        let (router, endpoint) = loopback_router();
+        let (context, peer) = zenoh_peer(&endpoint, domain_id, "bench_zenoh_peer");
+        let input =
+            zenoh_publisher::<JointAccelerations>(&peer, "/bench_zenoh/joint_accelerations");
+        let derivatives = zenoh_subscription::<JointHigherDerivatives>(
+            &peer,
+            "/bench_zenoh/joint_higher_derivatives",
+        );
+        let env = hodyn::ros::dds::DdsEnvironment {
+            domain_id,
+            discovery: hodyn::ros::dds::DiscoveryRange::Localhost,
+        };
+        let node = spawn_zenoh_node(&env, "/bench_zenoh", &endpoint);
+        let deadline = Instant::now() + Duration::from_secs(20);
+        let mut warmup = -1000;
+        let mut up = false;
+        while !up {
+            assert!(
+                Instant::now() < deadline,
+                "no output over Zenoh within 20 s"
+            );
+            input
+                .publish(sample(warmup, PERIOD_NS, names))
+                .expect("publish");
+            warmup += 1;
+            std::thread::sleep(Duration::from_millis(20));
+            while let Ok(Some(_)) = derivatives.try_take() {
+                up = true;
+            }
+        }
+        Self {
+            _router: router,
+            _context: context,
+            node,
+            input,
+            derivatives,
+        }
+    }
+}
+
+/// (sample index, receive ns since `base`) of each first output, until `stop` flips.
+#[cfg(feature = "zenoh")]
+fn spawn_zenoh_receiver(
+    derivatives: ros2_client::zenoh::Subscription<JointHigherDerivatives>,
+    base: Instant,
+    mut stop: tokio::sync::watch::Receiver<bool>,
+) -> tokio::task::JoinHandle<Vec<(i64, u64)>> {
+    tokio::spawn(async move {
+        let mut got = Vec::with_capacity(16_384);
+        loop {
+            tokio::select! {
+                m = derivatives.async_take() => if let Ok((m, _)) = m {
+                    // Outputs at knot j are published when sample j + 1 arrives (lag 1).
+                    got.push((index_of(m.header.stamp.as_nanos(), PERIOD_NS) + 1,
+                        base.elapsed().as_nanos() as u64));
+                },
+                _ = stop.changed() => break,
+            }
+        }
+        got
+    })
 }

@@ -37,8 +37,8 @@ cargo test --release --locked
 
 if [ "$zenoh" = 1 ]; then
     # The same binary as the interop suite's Zenoh tests below (both build `--features zenoh`).
-    echo "== the node on Zenoh (release build with the zenoh feature)"
-    cargo test --release --locked --features zenoh --test zenoh_node
+    echo "== the node on Zenoh: serving, 5 s at 1 kHz (release build with the zenoh feature)"
+    cargo test --release --locked --features zenoh --test zenoh_node --test zenoh_load
 else
     echo "== the node on Zenoh: SKIPPED (HODYN_ZENOH=0; docs/zenoh.md)"
 fi

@@ -6,77 +6,29 @@
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
 mod ros_support;
+mod zenoh_support;
 
 use std::time::{Duration, Instant};
 
 use hodyn::msgs::hodyn_msgs::msg::{JointAccelerations, JointHigherDerivatives};
 use hodyn::msgs::hodyn_msgs::srv::{Evaluate_Request, Evaluate_Response};
 use hodyn::ros::dds;
-use hodyn::ros::zenoh_node::start_router;
 use ros_support::*;
-use ros2_client::zenoh::{Context, ContextOptions};
-use ros2_client::{Log, MessageTypeName, Name, NodeName, NodeOptions, ServiceTypeName};
-
-fn free_port() -> u16 {
-    std::net::TcpListener::bind("127.0.0.1:0")
-        .and_then(|l| l.local_addr())
-        .map(|a| a.port())
-        .expect("a free loopback port")
-}
-
-/// A client session on the router only: no listening, no scouting.
-fn client_config(endpoint: &str) -> zenoh::Config {
-    let mut config = zenoh::Config::default();
-    for (key, value) in [
-        ("mode", "\"client\"".to_owned()),
-        ("connect/endpoints", format!("[\"{endpoint}\"]")),
-        ("scouting/multicast/enabled", "false".to_owned()),
-        ("scouting/gossip/enabled", "false".to_owned()),
-    ] {
-        config.insert_json5(key, &value).expect("config key");
-    }
-    config
-}
-
-fn type_name<T: hodyn::msgs::RosMessage>() -> MessageTypeName {
-    dds::message_type_name::<T>()
-}
+use ros2_client::{Log, MessageTypeName, Name, ServiceTypeName};
+use zenoh_support::*;
 
 #[test]
 fn the_node_serves_over_zenoh() {
-    // The peer speaks hodyn's types too: with their real hashes its client's query key matches
-    // the node's queryable (the placeholder hash would not).
-    hodyn::ros::zenoh_node::register_type_hashes().expect("type hashes");
-    let port = free_port();
-    let endpoint = format!("tcp/127.0.0.1:{port}");
-    let _router = start_router(&endpoint).expect("router");
+    let (_router, endpoint) = loopback_router();
     let domain = loopback_env(60).domain_id;
     let ns = "/zn";
-
-    let context = Context::with_options(
-        ContextOptions::new()
-            .domain_id(domain)
-            .zenoh_config(client_config(&endpoint)),
-    )
-    .expect("peer session");
-    let peer = context
-        .new_node(
-            NodeName::new("/", "zpeer").expect("name"),
-            NodeOptions::new()
-                .enable_rosout(false)
-                .start_parameter_services(false),
-        )
-        .expect("peer node");
+    let (_context, peer) = zenoh_peer(&endpoint, domain, "zpeer");
     let qos = dds::reliable_qos();
     let name = |n: &str| Name::parse(&format!("{ns}/{n}")).expect("name");
-    let out_topic = peer.create_topic(
-        &name("joint_higher_derivatives"),
-        type_name::<JointHigherDerivatives>(),
-        &qos,
+    let outputs = zenoh_subscription::<JointHigherDerivatives>(
+        &peer,
+        &format!("{ns}/joint_higher_derivatives"),
     );
-    let outputs = peer
-        .create_subscription::<JointHigherDerivatives>(&out_topic, Some(qos.clone()))
-        .expect("subscription");
     let rosout_topic = peer.create_topic(
         &Name::parse("/rosout").expect("name"),
         MessageTypeName::new("rcl_interfaces", "Log"),
@@ -85,29 +37,8 @@ fn the_node_serves_over_zenoh() {
     let rosout = peer
         .create_subscription::<Log>(&rosout_topic, Some(qos.clone()))
         .expect("rosout");
-    let in_topic = peer.create_topic(
-        &name("joint_accelerations"),
-        type_name::<JointAccelerations>(),
-        &qos,
-    );
-    let input = peer
-        .create_publisher::<JointAccelerations>(&in_topic, Some(qos.clone()))
-        .expect("publisher");
-
-    let overrides = format!(
-        "connect/endpoints=[\"{endpoint}\"];listen/endpoints=[\"tcp/127.0.0.1:0\"];\
-         scouting/multicast/enabled=false;scouting/gossip/enabled=false"
-    );
-    let node = spawn_node_with_env(
-        &loopback_env(60),
-        ns,
-        None,
-        &[
-            ("RMW_IMPLEMENTATION", "rmw_zenoh_cpp"),
-            ("ZENOH_CONFIG_OVERRIDE", &overrides),
-            ("ZENOH_ROUTER_CHECK_ATTEMPTS", "10"),
-        ],
-    );
+    let input = zenoh_publisher::<JointAccelerations>(&peer, &format!("{ns}/joint_accelerations"));
+    let node = spawn_zenoh_node(&loopback_env(60), ns, &endpoint);
     let names = joint_names();
     let period_ns = 10_000_000;
 

@@ -342,6 +342,25 @@ pub fn publish_paced(
     names: &[String],
     sent: &[AtomicU64],
 ) -> u64 {
+    publish_paced_with(
+        |m| publisher.publish(m).is_ok(),
+        first,
+        count,
+        pacing,
+        names,
+        sent,
+    )
+}
+
+/// [`publish_paced`] through any publisher (`publish` says whether the send succeeded).
+pub fn publish_paced_with(
+    mut publish: impl FnMut(JointAccelerations) -> bool,
+    first: i64,
+    count: i64,
+    pacing: Pacing,
+    names: &[String],
+    sent: &[AtomicU64],
+) -> u64 {
     let interval = Duration::from_secs_f64(1.0 / pacing.rate_hz);
     let spin = pacing.rate_hz <= 2000.0;
     let start = Instant::now();
@@ -367,7 +386,7 @@ pub fn publish_paced(
         if let Some(slot) = sent.get(k as usize) {
             slot.store(pacing.base.elapsed().as_nanos() as u64, Ordering::Release);
         }
-        if publisher.publish(msg).is_err() {
+        if !publish(msg) {
             failed += 1;
         }
     }
