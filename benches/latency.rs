@@ -470,14 +470,6 @@ async fn bench() {
     remove_node_binary_copy();
 }
 
-/// CPU ticks (1/100 s) of a node's input thread so far.
-fn input_thread_ticks(pid: u32) -> u64 {
-    thread_ticks(pid)
-        .into_iter()
-        .find(|(name, _)| name == "hodyn-input")
-        .map_or(0, |(_, ticks)| ticks)
-}
-
 /// The CDR size of a message (the table states the payload size).
 fn cdr_len<T: hodyn::msgs::RosMessage>(msg: &T) -> usize {
     hodyn::msgs::encode_cdr(msg).map(|v| v.len()).unwrap_or(0)

@@ -75,18 +75,7 @@ async fn run() {
     let count =
         stream_and_count_states(&sensor.input, sensor.states, &names, SAMPLES, 1000.0).await;
     let report = stop_node(node);
-    assert_eq!(count.failures, 0, "publish failures");
-    assert_eq!(
-        count.received, count.expected,
-        "estimated_joint_states for {SAMPLES} samples from the pinned node"
-    );
-    assert_eq!(
-        report.received(),
-        Some(SAMPLES as u64),
-        "{}",
-        report.summary
-    );
-    assert!(report.exited_cleanly, "node exit: {}", report.summary);
+    assert_every_sample_processed(&count, &report, SAMPLES);
 }
 
 #[test]

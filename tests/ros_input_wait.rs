@@ -25,13 +25,6 @@ const RATE_HZ: f64 = 1000.0;
 /// than this share of a core, while a blocking thread gets ~0 % with no input.
 const MIN_SPIN_SHARE: f64 = 0.3;
 
-fn input_thread_ticks(pid: u32) -> u64 {
-    thread_ticks(pid)
-        .into_iter()
-        .find(|(name, _)| name == "hodyn-input")
-        .map_or(0, |(_, ticks)| ticks)
-}
-
 static ONE_NODE_AT_A_TIME: Mutex<()> = Mutex::new(());
 
 /// The input thread's share of one core over `seconds` of no input.
@@ -49,27 +42,6 @@ fn taken_while_polling(stages: &str) -> Option<(u64, u64)> {
     let taken = words.next()?.parse().ok()?;
     let total = words.nth(1)?.parse().ok()?;
     Some((taken, total))
-}
-
-/// Every sample came back as one estimate, the node took them all, rejected none, exited 0.
-fn assert_every_sample_processed(count: &StreamCount, report: &NodeReport, samples: i64) {
-    assert_eq!(count.failures, 0, "publish failures");
-    assert_eq!(
-        count.received, count.expected,
-        "estimated_joint_states received for {samples} samples"
-    );
-    assert_eq!(
-        report.received(),
-        Some(samples as u64),
-        "{}",
-        report.summary
-    );
-    assert!(
-        report.summary.contains(" 0 rejected"),
-        "nothing rejected: {}",
-        report.summary
-    );
-    assert!(report.exited_cleanly, "node exit: {}", report.summary);
 }
 
 #[test]

@@ -42,10 +42,9 @@ pub struct QuinticStream<S: AccelerationSpline = InterpolatingSpline> {
     outbox: SpanRing,
     lag_output: Vec<Derivatives>,
     /// Per segment (right knot number modulo the stamp ring) and joint, the parts of the q
-    /// and q' increments that depend on values and spacing only (see `value_terms_of`); kept
+    /// and q' increments that depend on values and spacing only (`fill_value_terms`); kept
     /// from the push on when the solver's values are final, else refilled per output.
     value_terms: Vec<[f64; 2]>,
-    values_final: bool,
     lag_stamp_ns: Option<i64>,
     dropped_total: u64,
     lost_total: u64,
@@ -118,7 +117,6 @@ impl<S: AccelerationSpline> QuinticStream<S> {
             }
         }
         let stamp_capacity = (config.max_unsettled + config.lag_samples + 4).next_power_of_two();
-        let values_final = solver.values_are_final();
         Ok(Self {
             solver,
             joints,
@@ -131,7 +129,6 @@ impl<S: AccelerationSpline> QuinticStream<S> {
             outbox: SpanRing::new(joints, config.max_unsettled + 4),
             lag_output: vec![[0.0; 6]; joints],
             value_terms: vec![[0.0; 2]; stamp_capacity * joints],
-            values_final,
             lag_stamp_ns: None,
             dropped_total: 0,
             lost_total: 0,
@@ -202,7 +199,7 @@ impl<S: AccelerationSpline> QuinticStream<S> {
         let slot = knot & (self.stamps_ns.len() - 1);
         self.stamps_ns[slot] = stamp_ns;
         self.last_stamp_ns = Some(stamp_ns);
-        if self.values_final && knot > 0 {
+        if self.solver.values_are_final() && knot > 0 {
             self.fill_value_terms(knot);
         }
         let mut outcome = PushOutcome::default();
@@ -303,7 +300,7 @@ impl<S: AccelerationSpline> QuinticStream<S> {
         let stamp_ns = self.stamp(knot);
         let mut out = std::mem::take(&mut self.lag_output);
         if knot >= self.finalized_knot {
-            if !self.values_final {
+            if !self.solver.values_are_final() {
                 for segment in self.finalized_knot + 1..=knot {
                     self.fill_value_terms(segment);
                 }

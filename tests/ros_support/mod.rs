@@ -299,6 +299,35 @@ pub fn thread_ticks(pid: u32) -> Vec<(String, u64)> {
     by_name
 }
 
+/// CPU ticks (1/100 s) of a node's input thread (`hodyn-input`) so far.
+pub fn input_thread_ticks(pid: u32) -> u64 {
+    thread_ticks(pid)
+        .into_iter()
+        .find(|(name, _)| name == "hodyn-input")
+        .map_or(0, |(_, ticks)| ticks)
+}
+
+/// Every sample came back as one estimate, the node took them all, rejected none, exited 0.
+pub fn assert_every_sample_processed(count: &StreamCount, report: &NodeReport, samples: i64) {
+    assert_eq!(count.failures, 0, "publish failures");
+    assert_eq!(
+        count.received, count.expected,
+        "estimated_joint_states received for {samples} samples"
+    );
+    assert_eq!(
+        report.received(),
+        Some(samples as u64),
+        "{}",
+        report.summary
+    );
+    assert!(
+        report.summary.contains(" 0 rejected"),
+        "nothing rejected: {}",
+        report.summary
+    );
+    assert!(report.exited_cleanly, "node exit: {}", report.summary);
+}
+
 /// Busy and total jiffies of each CPU (/proc/stat `cpuN` lines).
 pub fn cpu_jiffies() -> Vec<(u64, u64)> {
     let text = std::fs::read_to_string("/proc/stat").unwrap_or_default();
