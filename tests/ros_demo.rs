@@ -4,9 +4,11 @@
 //! names.
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
-use std::path::PathBuf;
-use std::process::Command;
+mod demo_support;
+
 use std::sync::Mutex;
+
+use demo_support::{replay_as_the_demo_says, run_demo, summary_numbers};
 
 /// One demo at a time: two 1 kHz demos side by side on a 2-core machine starve each other's
 /// best-effort loopback traffic, which is not what these tests measure.
@@ -19,19 +21,12 @@ fn demo_runs_records_and_replays_identically() {
     let _one = ONE_DEMO_AT_A_TIME.lock().unwrap_or_else(|e| e.into_inner());
     let (dir, record, stdout) = run_demo("hodyn-demo", &["--robot", "two-tr", "--seconds", "2"]);
     // "samples: N published by the sensor, M received by the node, 0 rejected"
-    let line = stdout
-        .lines()
-        .find(|l| l.trim_start().starts_with("samples:"))
-        .unwrap_or_else(|| panic!("no summary in {stdout}"));
-    let numbers: Vec<u64> = line
-        .split(|c: char| !c.is_ascii_digit())
-        .filter_map(|t| t.parse().ok())
-        .collect();
-    let (sent, received, rejected) = (numbers[0], numbers[1], numbers[2]);
+    let samples = summary_numbers(&stdout, "samples:");
+    let (sent, received, rejected) = (samples[0], samples[1], samples[2]);
     // 2 s at 50 Hz ≈ 100 samples; best effort on loopback may drop a few at start-up.
-    assert!(sent >= 50, "{line}");
-    assert!(received >= sent * 9 / 10, "{line}");
-    assert_eq!(rejected, 0, "{line}");
+    assert!(sent >= 50.0, "{stdout}");
+    assert!(received >= sent * 0.9, "{stdout}");
+    assert_eq!(rejected, 0.0, "{stdout}");
     replay_as_the_demo_says(&stdout, &record, &dir);
     let _ = std::fs::remove_dir_all(&dir);
 }
@@ -46,15 +41,7 @@ fn demo_with_joint_states_estimates_jerk_and_replays_identically() {
         "hodyn-demo-js",
         &["--input", "joint-states", "--seconds", "2.5"],
     );
-    let numbers_of = |prefix: &str| -> Vec<f64> {
-        let line = stdout
-            .lines()
-            .find(|l| l.trim_start().starts_with(prefix))
-            .unwrap_or_else(|| panic!("no {prefix} line in {stdout}"));
-        line.split(|c: char| !(c.is_ascii_digit() || c == '.'))
-            .filter_map(|t| t.parse().ok())
-            .collect()
-    };
+    let numbers_of = |prefix: &str| summary_numbers(&stdout, prefix);
     let samples = numbers_of("samples:");
     let (sent, received, rejected) = (samples[0], samples[1], samples[2]);
     // 2.5 s at 1 kHz; best effort on loopback may drop a few at start-up.
@@ -90,64 +77,4 @@ fn two_tr_demo_with_joint_states_replays_identically() {
     );
     replay_as_the_demo_says(&stdout, &record, &dir);
     let _ = std::fs::remove_dir_all(&dir);
-}
-
-/// Runs `hodyn demo ARGS --record DIR/demo.mcap` in a new scratch DIR named after `name`, on a
-/// private domain; it must succeed. Returns DIR, the recording and the demo's stdout.
-fn run_demo(name: &str, args: &[&str]) -> (PathBuf, PathBuf, String) {
-    let dir = std::env::temp_dir().join(format!("{name}-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).expect("temp dir");
-    let record = dir.join("demo.mcap");
-    let out = Command::new(env!("CARGO_BIN_EXE_hodyn"))
-        .arg("demo")
-        .args(args)
-        .arg("--record")
-        .arg(&record)
-        .env_remove("ROS_DOMAIN_ID")
-        .output()
-        .expect("hodyn demo runs");
-    let stdout = String::from_utf8_lossy(&out.stdout).into_owned();
-    assert!(
-        out.status.success(),
-        "{stdout}\n{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    (dir, record, stdout)
-}
-
-/// Runs the replay command the demo's summary prints ("replay it from the repository root with
-/// `hodyn replay REC --config FILE --out replay.mcap --expect REC`"), writing into `dir`: it
-/// must reproduce the recording exactly.
-fn replay_as_the_demo_says(stdout: &str, record: &std::path::Path, dir: &std::path::Path) {
-    let hint = stdout
-        .lines()
-        .find(|l| l.trim_start().starts_with("recording:"))
-        .and_then(|l| l.split('`').nth(1))
-        .unwrap_or_else(|| panic!("no replay command in {stdout}"));
-    let words: Vec<&str> = hint.split_whitespace().collect();
-    let config = words
-        .iter()
-        .position(|w| *w == "--config")
-        .and_then(|i| words.get(i + 1))
-        .unwrap_or_else(|| panic!("no --config in `{hint}`"));
-    assert_eq!(
-        words[..3],
-        ["hodyn", "replay", &record.display().to_string()],
-        "{hint}"
-    );
-    let replay = Command::new(env!("CARGO_BIN_EXE_hodyn"))
-        .current_dir(env!("CARGO_MANIFEST_DIR"))
-        .arg("replay")
-        .arg(record)
-        .args(["--config", config, "--out"])
-        .arg(dir.join("replay.mcap"))
-        .arg("--expect")
-        .arg(record)
-        .output()
-        .expect("hodyn replay runs");
-    assert!(
-        replay.status.success(),
-        "live demo recording differs from its replay with {config}:\n{}",
-        String::from_utf8_lossy(&replay.stderr)
-    );
 }

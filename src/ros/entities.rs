@@ -211,8 +211,8 @@ impl Entities<'_> {
         })
     }
 
-    /// The latched robot description subscription (on Zenoh without the transient-local
-    /// history for now: docs/zenoh.md).
+    /// The latched robot description subscription (transient local: on Zenoh it queries
+    /// the history of each publisher it detects, docs/zenoh.md).
     pub(super) fn description(&mut self) -> Result<TaskSubscription<RosString>, NodeError> {
         let qos = dds::latched_qos();
         let name = ROBOT_DESCRIPTION_TOPIC;

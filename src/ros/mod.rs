@@ -22,9 +22,13 @@ pub mod startup;
 mod timing;
 pub mod transport;
 #[cfg(feature = "zenoh")]
+pub mod zenoh_clock;
+#[cfg(feature = "zenoh")]
 mod zenoh_input;
 #[cfg(feature = "zenoh")]
 pub mod zenoh_node;
+#[cfg(feature = "zenoh")]
+pub mod zenoh_router;
 
 pub use entities::{input_qos, output_qos};
 pub use timing::StageSummary;

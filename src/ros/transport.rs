@@ -129,9 +129,13 @@ impl RosNode {
         match self {
             Self::Dds(node) => node.set_parameter(name, value),
             #[cfg(feature = "zenoh")]
-            Self::Zenoh(_) => Err(format!(
-                "{name}: simulated time (/clock) is not supported on the Zenoh backend yet"
-            )),
+            Self::Zenoh(node) => match (name, value) {
+                ("use_sim_time", ros2_client::ParameterValue::Boolean(on)) => {
+                    node.set_use_sim_time(on)
+                }
+                ("use_sim_time", other) => Err(format!("not a boolean: {other:?}")),
+                (name, _) => Err(format!("{name}: not a parameter of the Zenoh node")),
+            },
         }
     }
 
@@ -140,7 +144,7 @@ impl RosNode {
         match self {
             Self::Dds(node) => node.time_now().to_nanos(),
             #[cfg(feature = "zenoh")]
-            Self::Zenoh(_) => super::timing::wall_clock_ns(),
+            Self::Zenoh(node) => node.time_now_ns(),
         }
     }
 }

@@ -158,6 +158,8 @@ pub fn start_router(endpoint: &str) -> Result<zenoh::Session, NodeError> {
 /// The node's handles on Zenoh.
 pub struct ZenohNode {
     pub(super) node: ros2_client::zenoh::Node,
+    /// ROS time (`use_sim_time`).
+    clock: super::zenoh_clock::SimClock,
     // The session stays open as long as the node (the node holds a clone too).
     _context: ros2_client::zenoh::Context,
 }
@@ -201,6 +203,7 @@ impl ZenohNode {
             })?;
         Ok(Self {
             node,
+            clock: super::zenoh_clock::SimClock::default(),
             _context: context,
         })
     }
@@ -212,6 +215,16 @@ impl ZenohNode {
         let config = session_config_from_vars(|v| std::env::var(v).ok())?;
         let check = RouterCheck::from_value(std::env::var(RouterCheck::ENV).ok().as_deref())?;
         Self::new(domain_id, config, check, name)
+    }
+
+    /// `use_sim_time`: true reads `/clock`, false the system clock (src/ros/zenoh_clock.rs).
+    pub(super) fn set_use_sim_time(&self, on: bool) -> Result<(), String> {
+        self.clock.set_use_sim_time(&self.node, on)
+    }
+
+    /// The node's clock, ns: ROS time with `use_sim_time`, else the system clock.
+    pub(super) fn time_now_ns(&self) -> i64 {
+        self.clock.now_ns()
     }
 
     pub(super) fn base_name(&self) -> &str {
@@ -266,6 +279,9 @@ pub fn register_type_hashes() -> Result<(), NodeError> {
         service::<GetSegments>(),
         service::<Reset>(),
     ]);
+    // The node reads /clock with `use_sim_time`; its liveliness token names the type's hash.
+    let clock = super::zenoh_clock::Clock::TYPE_NAME;
+    types.push((dds_msg(clock), super::zenoh_clock::Clock::TYPE_HASH));
     for (dds_type, hash) in types {
         ros2_client::zenoh::register_type_hash(&dds_type, hash).map_err(|e| NodeError::Create {
             what: format!("the type hash of {dds_type}"),

@@ -1,6 +1,6 @@
 //! `hodyn demo [--seconds N] [--robot fanuc|two-tr] [--input joint-accelerations|joint-states]`:
-//! the live node plus a simulated sensor (its own DDS participant) publishing a synthetic
-//! motion at real time — joint accelerations at the scenario's rate, or a robot's
+//! the live node plus a simulated sensor (its own DDS participant, or Zenoh session with
+//! `RMW_IMPLEMENTATION=rmw_zenoh_cpp`) publishing a synthetic motion at real time — joint accelerations at the scenario's rate, or a robot's
 //! `sensor_msgs/JointState` at 1 kHz with 20-bit encoder positions — both on loopback only,
 //! with a one-line live status, a recording and a closing summary. Needs no ROS installation.
 
@@ -14,10 +14,13 @@ use hodyn::config::ParameterValue;
 use hodyn::ros::dds::{DdsEnvironment, DiscoveryRange};
 use hodyn::ros::node::{self, NodeOptionsHodyn};
 use hodyn::ros::ros_args::RosArgs;
-use ros2_client::{NodeName, NodeOptions};
+use hodyn::ros::transport::Rmw;
 
+mod peer;
 mod sensor;
 mod status;
+
+use peer::DemoPeer;
 
 use sensor::{SensorMotion, SensorPublisher, peak_of};
 use status::{Status, Watch, status_line};
@@ -68,6 +71,9 @@ const ENCODER_BITS: u32 = 20;
 #[command(after_help = "\
 Loopback only, on a private DDS domain unless ROS_DOMAIN_ID is set (then other ROS 2 tools on that
 domain see /hodyn's topics). Ctrl-C ends it early, with the summary and a complete recording.
+With RMW_IMPLEMENTATION=rmw_zenoh_cpp (a build with the `zenoh` feature) it runs on Zenoh, through
+the router the session connects to (tcp/localhost:7447 unless ZENOH_CONFIG_OVERRIDE or
+ZENOH_SESSION_CONFIG_URI say otherwise), starting its own router there when none answers.
 
 Examples:
   hodyn demo                                                  # 10 s, Fanuc arm, records demo.mcap
@@ -105,18 +111,62 @@ fn demo_dds() -> anyhow::Result<DdsEnvironment> {
     })
 }
 
+/// The middleware the demo runs on, as `RMW_IMPLEMENTATION` chooses it for the node.
+enum DemoTransport {
+    Dds,
+    /// The sensor's session config (the node's own, from the same environment) and the
+    /// router both use, kept until the demo ends.
+    #[cfg(feature = "zenoh")]
+    Zenoh {
+        config: Box<zenoh::Config>,
+        router: Option<hodyn::ros::zenoh_router::DemoRouter>,
+    },
+}
+
+impl DemoTransport {
+    fn from_env() -> anyhow::Result<Self> {
+        match Rmw::from_env()? {
+            Rmw::Dds => Ok(Self::Dds),
+            #[cfg(feature = "zenoh")]
+            Rmw::Zenoh => {
+                let config =
+                    hodyn::ros::zenoh_node::session_config_from_vars(|v| std::env::var(v).ok())?;
+                let router = hodyn::ros::zenoh_router::router_for_demo(&config)?;
+                Ok(Self::Zenoh {
+                    config: Box::new(config),
+                    router,
+                })
+            }
+        }
+    }
+
+    fn describe(&self) -> String {
+        match self {
+            Self::Dds => "on DDS (RustDDS), discovery on loopback only".into(),
+            #[cfg(feature = "zenoh")]
+            Self::Zenoh { router, .. } => match router {
+                Some(router) => format!("on Zenoh through {}", router.describe()),
+                None => "on Zenoh, routed as the session config says".into(),
+            },
+        }
+    }
+
+    /// The sensor-and-watch node on this middleware.
+    fn peer(&self, dds: &DdsEnvironment) -> anyhow::Result<DemoPeer> {
+        match self {
+            Self::Dds => DemoPeer::dds(dds),
+            #[cfg(feature = "zenoh")]
+            Self::Zenoh { config, .. } => DemoPeer::zenoh(dds.domain_id, (**config).clone()),
+        }
+    }
+}
+
 pub fn run(args: DemoArgs) -> anyhow::Result<ExitCode> {
     if !(args.seconds > 0.0 && args.seconds.is_finite()) {
         anyhow::bail!("--seconds {}: must be a positive number", args.seconds);
     }
-    if hodyn::ros::transport::Rmw::from_env()? != hodyn::ros::transport::Rmw::Dds {
-        anyhow::bail!(
-            "RMW_IMPLEMENTATION={}: the demo runs on DDS only for now (its simulated sensor is \
-             a DDS participant); `hodyn serve` runs on Zenoh (docs/zenoh.md)",
-            hodyn::ros::transport::Rmw::ZENOH_NAME
-        );
-    }
     let dds = demo_dds()?;
+    let transport = DemoTransport::from_env()?;
     let motion = SensorMotion::new(args.robot, args.input);
     let runtime = tokio::runtime::Builder::new_multi_thread()
         .worker_threads(2)
@@ -139,7 +189,9 @@ pub fn run(args: DemoArgs) -> anyhow::Result<ExitCode> {
         args.seconds,
         args.record.display()
     );
-    let (summary, sent, status) = runtime.block_on(run_node_and_sensor(&args, dds, &motion))?;
+    println!("hodyn demo: {}", transport.describe());
+    let (summary, sent, status) =
+        runtime.block_on(run_node_and_sensor(&args, dds, &transport, &motion))?;
     runtime.shutdown_timeout(Duration::from_millis(500));
     print_summary(&args, &motion, &summary, sent, &status);
     Ok(ExitCode::SUCCESS)
@@ -181,10 +233,11 @@ fn node_parameters(args: &DemoArgs) -> Vec<(String, ParameterValue)> {
 async fn run_node_and_sensor(
     args: &DemoArgs,
     dds: DdsEnvironment,
+    transport: &DemoTransport,
     motion: &SensorMotion,
 ) -> anyhow::Result<(node::RunSummary, u64, Status)> {
     let (stop_node_tx, stop_node_rx) = tokio::sync::oneshot::channel::<()>();
-    let context = dds.new_context()?;
+    let mut sensor = transport.peer(&dds)?;
     let node_task = tokio::spawn(node::run(
         NodeOptionsHodyn {
             ros_args: RosArgs::default(),
@@ -198,17 +251,6 @@ async fn run_node_and_sensor(
         }),
     ));
 
-    // The simulated sensor: its own participant and node.
-    let mut sensor = context
-        .new_node(
-            NodeName::new("/", "hodyn_demo_sensor").map_err(|e| anyhow::anyhow!("{e:?}"))?,
-            NodeOptions::new().enable_rosout(false),
-        )
-        .map_err(|e| anyhow::anyhow!("creating the sensor node: {e:?}"))?;
-    let spinner = sensor
-        .spinner()
-        .map_err(|e| anyhow::anyhow!("sensor spinner: {e:?}"))?;
-    let sensor_spinner = tokio::spawn(spinner.spin());
     let watch = Watch::new(&mut sensor)?;
     let mut status = Status::default();
     let publisher = SensorPublisher::new(&mut sensor, args.input)?;
@@ -232,8 +274,7 @@ async fn run_node_and_sensor(
     watch.update(&mut status);
     drop(watch);
     drop(publisher);
-    drop(sensor);
-    let _ = tokio::time::timeout(Duration::from_millis(500), sensor_spinner).await;
+    sensor.stop().await;
     let _ = stop_node_tx.send(());
     let summary = tokio::time::timeout(Duration::from_secs(10), node_task)
         .await

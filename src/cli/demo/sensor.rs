@@ -3,15 +3,14 @@
 
 use std::time::Duration;
 
+use super::peer::{DemoPeer, PeerPublisher};
+use super::{DemoInput, DemoRobot, ENCODER_BITS, JOINT_STATE_RATE_HZ};
 use hodyn::msgs::builtin_interfaces::msg::Time;
 use hodyn::msgs::hodyn_msgs::msg::JointAccelerations;
 use hodyn::msgs::sensor_msgs::msg::JointState;
 use hodyn::msgs::std_msgs::msg::Header;
 use hodyn::ros::dds;
 use hodyn::synth::{self, Scenario};
-use ros2_client::{Name, Node};
-
-use super::{DemoInput, DemoRobot, ENCODER_BITS, JOINT_STATE_RATE_HZ};
 
 /// The motion the sensor publishes: one loop of the scenario, repeated.
 pub(super) struct SensorMotion {
@@ -62,69 +61,50 @@ impl SensorMotion {
             frame_id: String::new(),
         };
         match publisher {
-            SensorPublisher::Accelerations(p) => p
-                .publish(JointAccelerations {
-                    header,
-                    name: self.joint_names.clone(),
-                    acceleration: self.cycle[k as usize % self.cycle.len()].clone(),
-                })
-                .is_ok(),
-            SensorPublisher::JointStates(p) => p
-                .publish(JointState {
-                    header,
-                    name: self.joint_names.clone(),
-                    position: encoder_positions(self.scenario, self.cycle_s, t_s),
-                    velocity: Vec::new(),
-                    effort: Vec::new(),
-                })
-                .is_ok(),
+            SensorPublisher::Accelerations(p) => p.publish(JointAccelerations {
+                header,
+                name: self.joint_names.clone(),
+                acceleration: self.cycle[k as usize % self.cycle.len()].clone(),
+            }),
+            SensorPublisher::JointStates(p) => p.publish(JointState {
+                header,
+                name: self.joint_names.clone(),
+                position: encoder_positions(self.scenario, self.cycle_s, t_s),
+                velocity: Vec::new(),
+                effort: Vec::new(),
+            }),
         }
     }
 }
 
 /// The simulated sensor's publisher, by `--input`.
 pub(super) enum SensorPublisher {
-    Accelerations(ros2_client::Publisher<JointAccelerations>),
-    JointStates(ros2_client::Publisher<JointState>),
+    Accelerations(PeerPublisher<JointAccelerations>),
+    JointStates(PeerPublisher<JointState>),
 }
 
 impl SensorPublisher {
-    pub(super) fn new(sensor: &mut Node, input: DemoInput) -> anyhow::Result<Self> {
+    pub(super) fn new(sensor: &mut DemoPeer, input: DemoInput) -> anyhow::Result<Self> {
         let qos = dds::sensor_data_qos();
-        let name = match input {
-            DemoInput::JointAccelerations => "/joint_accelerations",
-            DemoInput::JointStates => "/joint_states",
-        };
-        let name = Name::parse(name).map_err(|e| anyhow::anyhow!("{e:?}"))?;
-        let type_name = match input {
-            DemoInput::JointAccelerations => dds::message_type_name::<JointAccelerations>(),
-            DemoInput::JointStates => dds::message_type_name::<JointState>(),
-        };
-        let topic = sensor
-            .create_topic(&name, type_name, &qos)
-            .map_err(|e| anyhow::anyhow!("sensor topic: {e:?}"))?;
-        let failed = |e| anyhow::anyhow!("sensor publisher: {e:?}");
         Ok(match input {
-            DemoInput::JointAccelerations => {
-                Self::Accelerations(sensor.create_publisher(&topic, Some(qos)).map_err(failed)?)
-            }
-            DemoInput::JointStates => {
-                Self::JointStates(sensor.create_publisher(&topic, Some(qos)).map_err(failed)?)
-            }
+            DemoInput::JointAccelerations => Self::Accelerations(sensor.publisher(
+                "/joint_accelerations",
+                dds::message_type_name::<JointAccelerations>(),
+                &qos,
+            )?),
+            DemoInput::JointStates => Self::JointStates(sensor.publisher(
+                "/joint_states",
+                dds::message_type_name::<JointState>(),
+                &qos,
+            )?),
         })
     }
 
     /// Whether the node's reader matched within `timeout`.
-    pub(super) async fn wait_for_subscription(&self, sensor: &Node, timeout: Duration) -> bool {
+    pub(super) async fn wait_for_subscription(&self, sensor: &DemoPeer, timeout: Duration) -> bool {
         match self {
-            Self::Accelerations(p) => {
-                tokio::time::timeout(timeout, p.wait_for_subscription(sensor))
-                    .await
-                    .is_ok()
-            }
-            Self::JointStates(p) => tokio::time::timeout(timeout, p.wait_for_subscription(sensor))
-                .await
-                .is_ok(),
+            Self::Accelerations(p) => sensor.wait_for_subscription(p, timeout).await,
+            Self::JointStates(p) => sensor.wait_for_subscription(p, timeout).await,
         }
     }
 }

@@ -8,7 +8,8 @@ use hodyn::msgs::hodyn_msgs::msg::{
 };
 use hodyn::pipeline::OutputKind;
 use hodyn::ros::dds;
-use ros2_client::{Name, Node, Subscription};
+
+use super::peer::{DemoPeer, PeerSubscription};
 
 fn format_opt(value: Option<f64>, unit: &str) -> String {
     match value {
@@ -35,50 +36,45 @@ pub(super) struct Status {
 
 /// The demo's subscriptions to the node's outputs.
 pub(super) struct Watch {
-    derivatives: Subscription<JointHigherDerivatives>,
-    energies: Subscription<AccelerationEnergies>,
-    torques: Subscription<HigherOrderTorques>,
-    diagnostics: Subscription<DiagnosticArray>,
+    derivatives: PeerSubscription<JointHigherDerivatives>,
+    energies: PeerSubscription<AccelerationEnergies>,
+    torques: PeerSubscription<HigherOrderTorques>,
+    diagnostics: PeerSubscription<DiagnosticArray>,
 }
 
-fn subscribe<T: RosMessage + ros2_client::Message>(
-    node: &mut Node,
+fn subscribe<T: RosMessage + ros2_client::Message + 'static>(
+    peer: &mut DemoPeer,
     kind: OutputKind,
-) -> anyhow::Result<Subscription<T>> {
+) -> anyhow::Result<PeerSubscription<T>> {
     let qos = hodyn::ros::output_qos(kind.spec().qos);
-    let name = Name::parse(kind.recorded_topic()).map_err(|e| anyhow::anyhow!("{e:?}"))?;
-    let topic = node
-        .create_topic(&name, dds::message_type_name::<T>(), &qos)
-        .map_err(|e| anyhow::anyhow!("topic {}: {e:?}", kind.recorded_topic()))?;
-    node.create_subscription::<T>(&topic, Some(qos))
-        .map_err(|e| anyhow::anyhow!("subscribing to {}: {e:?}", kind.recorded_topic()))
+    peer.subscription(kind.recorded_topic(), dds::message_type_name::<T>(), &qos)
 }
 
 impl Watch {
-    pub(super) fn new(node: &mut Node) -> anyhow::Result<Self> {
+    pub(super) fn new(peer: &mut DemoPeer) -> anyhow::Result<Self> {
         Ok(Self {
-            derivatives: subscribe(node, OutputKind::Derivatives)?,
-            energies: subscribe(node, OutputKind::Energies)?,
-            torques: subscribe(node, OutputKind::Torques)?,
-            diagnostics: subscribe(node, OutputKind::Diagnostics)?,
+            derivatives: subscribe(peer, OutputKind::Derivatives)?,
+            energies: subscribe(peer, OutputKind::Energies)?,
+            torques: subscribe(peer, OutputKind::Torques)?,
+            diagnostics: subscribe(peer, OutputKind::Diagnostics)?,
         })
     }
 
     /// Takes everything that arrived since the last call into `s`.
     pub(super) fn update(&self, s: &mut Status) {
-        while let Ok(Some((d, _))) = self.derivatives.take() {
+        while let Some(d) = self.derivatives.take() {
             s.latest_jerk = d.jerk.first().copied();
             s.latest_snap = d.snap.first().copied();
             s.peak_jerk = s.peak_jerk.max(s.latest_jerk.unwrap_or(0.0).abs());
             s.peak_snap = s.peak_snap.max(s.latest_snap.unwrap_or(0.0).abs());
         }
-        while let Ok(Some((e, _))) = self.energies.take() {
+        while let Some(e) = self.energies.take() {
             s.latest_e1 = Some(e.first_order);
         }
-        while let Ok(Some((t, _))) = self.torques.take() {
+        while let Some(t) = self.torques.take() {
             s.latest_q_dot = t.effort_first_derivative.first().copied();
         }
-        while let Ok(Some((array, _))) = self.diagnostics.take() {
+        while let Some(array) = self.diagnostics.take() {
             let node_status = array
                 .status
                 .iter()
