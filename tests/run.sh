@@ -38,9 +38,8 @@ cargo test --release --locked
 if [ "$zenoh" = 1 ]; then
     # The same binary as the interop suite's Zenoh tests below (both build `--features zenoh`).
     echo "== the node on Zenoh: serving, 5 s at 1 kHz, the demo, latched topics, simulated time, the live checks, a router restart (release build with the zenoh feature)"
-    cargo test --release --locked --features zenoh --test zenoh_node --test zenoh_load \
-        --test zenoh_demo --test zenoh_latched --test zenoh_sim_time --test zenoh_live \
-        --test zenoh_live_restart
+    # One test binary for every suite (each would link the Zenoh stack again: ~90 s apiece).
+    cargo test --release --locked --features zenoh --test zenoh_backend -- --test-threads=1
 else
     echo "== the node on Zenoh: SKIPPED (HODYN_ZENOH=0; docs/zenoh.md)"
 fi

@@ -4,16 +4,12 @@
 //! `joint_higher_derivatives` (all but the last, spline.lag_samples 1), none rejected. Prints
 //! sample published → output received p50/p99. All on 127.0.0.1, scouting off (the network
 //! rule, docs/testing.md). `HODYN_LOAD_SECONDS` (default 5) sets the length.
-#![allow(clippy::unwrap_used, clippy::expect_used)]
-
-mod ros_support;
-mod zenoh_support;
 
 use std::time::{Duration, Instant};
 
+use crate::ros_support::*;
+use crate::zenoh_support::*;
 use hodyn::msgs::hodyn_msgs::msg::{JointAccelerations, JointHigherDerivatives};
-use ros_support::*;
-use zenoh_support::*;
 
 const PERIOD_NS: i64 = 1_000_000;
 

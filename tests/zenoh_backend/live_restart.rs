@@ -5,19 +5,15 @@
 //! Prints how long the first output took to come back after the restart. The router listens on
 //! 127.0.0.1 only; every session connects to it alone, with multicast and gossip scouting off
 //! (the network rule, docs/testing.md).
-#![allow(clippy::unwrap_used, clippy::expect_used)]
-
-mod ros_support;
-mod zenoh_support;
 
 use std::time::{Duration, Instant};
 
+use crate::zenoh_support::*;
 use hodyn::msgs::hodyn_msgs::msg::{JointAccelerations, JointHigherDerivatives};
 use hodyn::msgs::hodyn_msgs::srv::{Evaluate_Request, Evaluate_Response};
 use hodyn::ros::zenoh_node::start_router;
 use ros2_client::zenoh::{Client, Publisher, Subscription};
 use zenoh::Wait;
-use zenoh_support::*;
 
 /// How long the router stays down: longer than Zenoh's first reconnect period (1 s, the
 /// default `connect/retry/period_init_ms`), so that reconnecting takes a retry.

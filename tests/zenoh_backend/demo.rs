@@ -3,19 +3,14 @@
 //! through it and its recording replays to the same outputs; with a router answering it uses
 //! that one, where another peer sees the demo's outputs. Every endpoint is on 127.0.0.1, with
 //! multicast and gossip scouting off (the network rule, docs/testing.md).
-#![allow(clippy::unwrap_used, clippy::expect_used)]
-
-mod demo_support;
-mod ros_support;
-mod zenoh_support;
 
 use std::sync::Mutex;
 use std::time::{Duration, Instant};
 
-use demo_support::{replay_as_the_demo_says, run_demo_with_env, summary_numbers};
+use crate::demo_support::{replay_as_the_demo_says, run_demo_with_env, summary_numbers};
+use crate::ros_support::loopback_env;
+use crate::zenoh_support::{loopback_router, zenoh_peer, zenoh_subscription};
 use hodyn::msgs::hodyn_msgs::msg::JointHigherDerivatives;
-use ros_support::loopback_env;
-use zenoh_support::{loopback_router, zenoh_peer, zenoh_subscription};
 
 /// One demo at a time (as in tests/ros_demo.rs).
 static ONE_DEMO_AT_A_TIME: Mutex<()> = Mutex::new(());

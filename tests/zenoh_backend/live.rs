@@ -5,14 +5,12 @@
 //! input (rejected samples, and undecodable payloads put raw on the input's key). The router
 //! listens on 127.0.0.1 only; every session connects to it alone, with multicast and gossip
 //! scouting off (the network rule, docs/testing.md).
-#![allow(clippy::unwrap_used, clippy::expect_used)]
-
-mod ros_support;
-mod zenoh_support;
 
 use std::collections::BTreeMap;
 use std::time::{Duration, Instant};
 
+use crate::ros_support::*;
+use crate::zenoh_support::*;
 use hodyn::config::ParameterValue;
 use hodyn::msgs::builtin_interfaces::msg::Time;
 use hodyn::msgs::diagnostic_msgs::msg::DiagnosticArray;
@@ -22,12 +20,10 @@ use hodyn::msgs::hodyn_msgs::srv::{
     Reset_Response,
 };
 use hodyn::ros::params::to_raw;
-use ros_support::*;
 use ros2_client::parameters::raw;
 use ros2_client::rcl_interfaces as rcl;
 use ros2_client::zenoh::Client;
 use zenoh::Wait;
-use zenoh_support::*;
 
 /// Derivatives 0..4 of the local quintic Σ c[k] sᵏ at s.
 fn derivatives_at(c: &[f64], s: f64) -> [f64; 5] {

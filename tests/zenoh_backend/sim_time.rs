@@ -6,26 +6,22 @@
 //! the system clock; set true again, the last clock time until new ones arrive. The router
 //! listens on 127.0.0.1 only; every session connects to it alone, with multicast and gossip
 //! scouting off (the network rule, docs/testing.md).
-#![allow(clippy::unwrap_used, clippy::expect_used)]
-
-mod ros_support;
-mod zenoh_support;
 
 use std::collections::BTreeSet;
 use std::time::{Duration, Instant, SystemTime, UNIX_EPOCH};
 
+use crate::ros_support::*;
+use crate::zenoh_support::*;
 use hodyn::config::ParameterValue;
 use hodyn::msgs::builtin_interfaces::msg::Time;
 use hodyn::msgs::diagnostic_msgs::msg::DiagnosticArray;
 use hodyn::ros::dds;
 use hodyn::ros::params::to_raw;
 use hodyn::ros::zenoh_clock::Clock;
-use ros_support::*;
 use ros2_client::parameters::raw;
 use ros2_client::rcl_interfaces as rcl;
 use ros2_client::zenoh::{Node, Publisher, Subscription};
 use ros2_client::{Name, ServiceTypeName};
-use zenoh_support::*;
 
 const NS: &str = "/zclock";
 /// Simulated time far from the wall clock (1970-01-12), so that either is told from the other.

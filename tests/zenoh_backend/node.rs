@@ -3,19 +3,15 @@
 //! sample's outputs come back on the output topics, `~/evaluate` answers and `/rosout` carries
 //! the node's log. The router listens on 127.0.0.1 only; every session connects to it alone,
 //! with multicast and gossip scouting off (the network rule, docs/testing.md).
-#![allow(clippy::unwrap_used, clippy::expect_used)]
-
-mod ros_support;
-mod zenoh_support;
 
 use std::time::{Duration, Instant};
 
+use crate::ros_support::*;
+use crate::zenoh_support::*;
 use hodyn::msgs::hodyn_msgs::msg::{JointAccelerations, JointHigherDerivatives};
 use hodyn::msgs::hodyn_msgs::srv::{Evaluate_Request, Evaluate_Response};
 use hodyn::ros::dds;
-use ros_support::*;
 use ros2_client::{Log, MessageTypeName, Name, ServiceTypeName};
-use zenoh_support::*;
 
 #[test]
 fn the_node_serves_over_zenoh() {

@@ -5,20 +5,16 @@
 //! sample. A VOLATILE subscription on the same topic gets nothing from before it existed. The
 //! router listens on 127.0.0.1 only; every session connects to it alone, with multicast and
 //! gossip scouting off (the network rule, docs/testing.md).
-#![allow(clippy::unwrap_used, clippy::expect_used)]
-
-mod ros_support;
-mod zenoh_support;
 
 use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
 
+use crate::ros_support::*;
+use crate::zenoh_support::*;
 use hodyn::msgs::hodyn_msgs::msg::{HigherOrderTorques, JointAccelerations};
 use hodyn::msgs::std_msgs::msg::String as RosString;
 use hodyn::ros::dds;
-use ros_support::*;
 use ros2_client::Name;
-use zenoh_support::*;
 
 /// `hodyn serve` on Zenoh as `spawn_zenoh_node` starts it, but with no robot description
 /// file: its model can only come from the `robot_description` topic.
@@ -49,7 +45,7 @@ fn a_description_published_before_the_node_started_reaches_it() {
     let (_context, peer) = zenoh_peer(&endpoint, domain, "description_publisher");
     let description_topic = peer.create_topic(
         &Name::parse(&format!("{ns}/robot_description")).expect("name"),
-        zenoh_support::type_name::<RosString>(),
+        crate::zenoh_support::type_name::<RosString>(),
         &dds::latched_qos(),
     );
     let description = peer
@@ -67,7 +63,7 @@ fn a_description_published_before_the_node_started_reaches_it() {
     let (_volatile_context, volatile_peer) = zenoh_peer(&endpoint, domain, "volatile_reader");
     let volatile_topic = volatile_peer.create_topic(
         &Name::parse(&format!("{ns}/robot_description")).expect("name"),
-        zenoh_support::type_name::<RosString>(),
+        crate::zenoh_support::type_name::<RosString>(),
         &dds::reliable_qos(),
     );
     let volatile = volatile_peer
