@@ -10,31 +10,14 @@
 use std::sync::atomic::{AtomicBool, AtomicI64, Ordering};
 use std::sync::{Arc, Mutex};
 
-use ros2_client::{MessageTypeName, Name, ReadError};
-use serde::{Deserialize, Serialize};
+use ros2_client::{Name, ReadError};
 
 use super::timing::wall_clock_ns;
-use crate::msgs::builtin_interfaces::msg::Time;
 
-/// `rosgraph_msgs/msg/Clock`, the type of `/clock` (hodyn's generated types do not include
-/// it: the node only reads it).
-#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
-pub struct Clock {
-    pub clock: Time,
-}
+pub use crate::msgs::rosgraph_msgs::msg::Clock;
 
-impl Clock {
-    pub const TYPE_NAME: &'static str = "rosgraph_msgs/msg/Clock";
-    /// REP-2016 hash as rosidl generates it (Jazzy; tests/fixtures/bag/expected_type_hashes.json).
-    pub const TYPE_HASH: &'static str =
-        "RIHS01_692f7a66e93a3c83e71765d033b60349ba68023a8c689a79e48078bcb5c58564";
-    /// The topic, absolute as in ROS (not remapped into the node's namespace).
-    pub const TOPIC: &'static str = "/clock";
-
-    pub fn type_name() -> MessageTypeName {
-        MessageTypeName::new("rosgraph_msgs", "Clock")
-    }
-}
+/// The topic, absolute as in ROS (not remapped into the node's namespace).
+pub const CLOCK_TOPIC: &str = "/clock";
 
 /// What readers of the time see.
 #[derive(Debug, Default)]
@@ -87,12 +70,16 @@ impl SimClock {
         }
         if reader.as_ref().is_none_or(|task| task.is_finished()) {
             let runtime = tokio::runtime::Handle::try_current()
-                .map_err(|e| format!("reading {} needs a tokio runtime: {e}", Clock::TOPIC))?;
-            let name = Name::parse(Clock::TOPIC).map_err(|e| format!("{}: {e:?}", Clock::TOPIC))?;
-            let topic = node.create_topic(&name, Clock::type_name(), &super::dds::clock_qos());
+                .map_err(|e| format!("reading {} needs a tokio runtime: {e}", CLOCK_TOPIC))?;
+            let name = Name::parse(CLOCK_TOPIC).map_err(|e| format!("{}: {e:?}", CLOCK_TOPIC))?;
+            let topic = node.create_topic(
+                &name,
+                super::dds::message_type_name::<Clock>(),
+                &super::dds::clock_qos(),
+            );
             let subscription = node
                 .create_subscription::<Clock>(&topic, None)
-                .map_err(|e| format!("subscribing to {}: {e:?}", Clock::TOPIC))?;
+                .map_err(|e| format!("subscribing to {}: {e:?}", CLOCK_TOPIC))?;
             *reader = Some(runtime.spawn(read_clock(subscription, Arc::clone(&self.state))));
         }
         self.state.use_sim_time.store(true, Ordering::Release);
@@ -124,7 +111,7 @@ async fn read_clock(subscription: ros2_client::zenoh::Subscription<Clock>, state
                 said = true;
                 tracing::warn!(
                     "{}: a message could not be read, ignored: {e:?}",
-                    Clock::TOPIC
+                    CLOCK_TOPIC
                 );
             }
             Err(_) => {}
@@ -134,6 +121,7 @@ async fn read_clock(subscription: ros2_client::zenoh::Subscription<Clock>, state
 
 #[cfg(test)]
 mod tests {
+    use crate::msgs::builtin_interfaces::msg::Time;
     use std::time::{Duration, Instant};
 
     use zenoh::Wait;
@@ -166,8 +154,8 @@ mod tests {
         let text = std::fs::read_to_string(path).expect("hash fixture");
         let json: serde_json::Value = serde_json::from_str(&text).expect("json");
         assert_eq!(
-            json["type_hashes"][Clock::TYPE_NAME].as_str(),
-            Some(Clock::TYPE_HASH)
+            json["type_hashes"][<Clock as crate::msgs::RosMessage>::TYPE_NAME].as_str(),
+            Some(<Clock as crate::msgs::RosMessage>::TYPE_HASH)
         );
     }
 
@@ -225,8 +213,8 @@ mod tests {
             )
             .expect("node");
         let topic = node.create_topic(
-            &Name::parse(Clock::TOPIC).expect("name"),
-            Clock::type_name(),
+            &Name::parse(CLOCK_TOPIC).expect("name"),
+            crate::ros::dds::message_type_name::<Clock>(),
             &super::super::dds::clock_qos(),
         );
         let clock_pub = node

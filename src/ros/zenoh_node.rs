@@ -264,6 +264,8 @@ pub fn register_type_hashes() -> Result<(), NodeError> {
         .chain([
             TypeInfo::of::<JointAccelerations>(),
             TypeInfo::of::<crate::msgs::std_msgs::msg::String>(),
+            // Read with `use_sim_time`; its liveliness token names the type's hash.
+            TypeInfo::of::<crate::msgs::rosgraph_msgs::msg::Clock>(),
         ])
         .map(|info| (dds_msg(info.type_name), info.type_hash))
         .collect();
@@ -279,9 +281,6 @@ pub fn register_type_hashes() -> Result<(), NodeError> {
         service::<GetSegments>(),
         service::<Reset>(),
     ]);
-    // The node reads /clock with `use_sim_time`; its liveliness token names the type's hash.
-    let clock = super::zenoh_clock::Clock::TYPE_NAME;
-    types.push((dds_msg(clock), super::zenoh_clock::Clock::TYPE_HASH));
     for (dds_type, hash) in types {
         ros2_client::zenoh::register_type_hash(&dds_type, hash).map_err(|e| NodeError::Create {
             what: format!("the type hash of {dds_type}"),

@@ -288,12 +288,19 @@ macro_rules! for_every_sample {
             bag_support::service_event_info()
         );
         checked += 1;
+        $check!(
+            rosgraph_msgs::msg::Clock,
+            rosgraph_msgs::msg::Clock {
+                clock: bag_support::time()
+            }
+        );
+        checked += 1;
         checked
     }};
 }
 
 /// Number of types `for_every_sample!` covers; tests compare it with `ALL_TYPES.len()`.
-pub const SAMPLED_TYPES: usize = 20;
+pub const SAMPLED_TYPES: usize = 21;
 
 /// A seekable in-memory stream whose bytes can be looked at while a writer owns it: a
 /// snapshot is exactly what a reader would find if the writing process were killed then.

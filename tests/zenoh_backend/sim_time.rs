@@ -17,7 +17,7 @@ use hodyn::msgs::builtin_interfaces::msg::Time;
 use hodyn::msgs::diagnostic_msgs::msg::DiagnosticArray;
 use hodyn::ros::dds;
 use hodyn::ros::params::to_raw;
-use hodyn::ros::zenoh_clock::Clock;
+use hodyn::ros::zenoh_clock::{CLOCK_TOPIC, Clock};
 use ros2_client::parameters::raw;
 use ros2_client::rcl_interfaces as rcl;
 use ros2_client::zenoh::{Node, Publisher, Subscription};
@@ -46,8 +46,8 @@ struct SimClock {
 impl SimClock {
     fn new(peer: &Node) -> Self {
         let topic = peer.create_topic(
-            &Name::parse(Clock::TOPIC).expect("name"),
-            Clock::type_name(),
+            &Name::parse(CLOCK_TOPIC).expect("name"),
+            dds::message_type_name::<Clock>(),
             &dds::clock_qos(),
         );
         Self {
