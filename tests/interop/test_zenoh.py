@@ -13,7 +13,6 @@ import time
 
 import pytest
 
-from conftest import run_hodyn
 from node_helpers import (
     DISCOVERY_TIMEOUT_S,
     FANUC_URDF,
@@ -24,8 +23,9 @@ from node_helpers import (
     node_env,
     warmup_stamp_ns,
 )
-from zenoh_helpers import (
-    Router,
+from zenoh_helpers import (  # router: the fixture
+    NEEDS_ZENOH_BACKEND,
+    router,
     attachment,
     data_key,
     dds_type,
@@ -33,30 +33,18 @@ from zenoh_helpers import (
     open_peer,
     parse_attachment,
     plain,
+    replay_outputs,
     rosidl_hash,
     session_overrides,
     typestore,
     wait_until,
 )
 
-# tests/interop/run.sh builds the binary under test with the Zenoh backend unless HODYN_ZENOH=0
-# (the feature is opt-in for users: docs/zenoh.md); reported as skipped then.
-pytestmark = pytest.mark.skipif(
-    os.environ.get("HODYN_ZENOH") != "1",
-    reason="the binary under test was built without the Zenoh backend (HODYN_ZENOH=0, docs/zenoh.md)",
-)
+pytestmark = NEEDS_ZENOH_BACKEND
 
 NS = "/ztest"
 DERIVATIVES = "hodyn_msgs/msg/JointHigherDerivatives"
 INPUT = "hodyn_msgs/msg/JointAccelerations"
-
-
-@pytest.fixture
-def router():
-    r = Router()
-    r.start()
-    yield r
-    r.stop()
 
 
 def zenoh_env(endpoint: str) -> dict:
@@ -216,28 +204,8 @@ def test_a_zenoh_peer_sees_subscribes_publishes_and_queries(router, hodyn_bin, t
     assert status == 0, node.log_tail()
 
     # Live equals replay, value by value (rosbags on both sides) and byte by byte.
-    replayed_path = tmp_path / "replay.mcap"
-    params_file = tmp_path / "fanuc.params.yaml"
-    params_file.write_text(
-        f"/**:\n  ros__parameters:\n    robot_description_file: {FANUC_URDF}\n    input:\n      qos: reliable\n"
-    )
-    done = run_hodyn(
-        hodyn_bin, "replay", str(record), "--out", str(replayed_path), "--config", str(params_file),
-        "--expect", str(record),
-    )
-    assert done.returncode == 0, done.stderr[-3000:]
-    from mcap.reader import make_reader
-
-    replayed_payloads = []
-    recorded_inputs = 0
-    with open(record, "rb") as f:
-        for _, channel, _ in make_reader(f).iter_messages():
-            recorded_inputs += channel.topic.endswith("joint_accelerations")
+    recorded_inputs, replayed_payloads = replay_outputs(hodyn_bin, record, tmp_path)
     assert recorded_inputs == warmup + len(samples), "the node recorded every sample the peer sent"
-    with open(replayed_path, "rb") as f:
-        for _, channel, message in make_reader(f).iter_messages(log_time_order=False):
-            if channel.topic.endswith("joint_higher_derivatives"):
-                replayed_payloads.append(bytes(message.data))
     want = [(p, store.deserialize_cdr(p, DERIVATIVES)) for p in replayed_payloads]
     want = [(p, m) for p, m in want if stamp_ns(m) >= START_STAMP_NS]
     got = [(p, store.deserialize_cdr(p, DERIVATIVES)) for p, _ in received]

@@ -9,13 +9,25 @@ network namespace where it can (run.sh)."""
 from __future__ import annotations
 
 import json
+import os
+import shutil
 import socket
 import struct
 import subprocess
 import sys
 import time
 
-from conftest import INTEROP_DIR, REPO_ROOT
+import pytest
+
+from conftest import INTEROP_DIR, REPO_ROOT, run_hodyn, venv_prefix
+from node_helpers import FANUC_URDF
+
+# tests/interop/run.sh builds the binary under test with the Zenoh backend unless HODYN_ZENOH=0
+# (the feature is opt-in for users: docs/zenoh.md); the Zenoh tests are reported as skipped then.
+NEEDS_ZENOH_BACKEND = pytest.mark.skipif(
+    os.environ.get("HODYN_ZENOH") != "1",
+    reason="the binary under test was built without the Zenoh backend (HODYN_ZENOH=0, docs/zenoh.md)",
+)
 
 ROUTER_SCRIPT = """
 import json, sys, zenoh
@@ -173,3 +185,53 @@ def wait_until(predicate, timeout_s: float, step_s: float = 0.05) -> bool:
             return True
         time.sleep(step_s)
     return predicate()
+
+
+def sdk_messages_dir(dest):
+    """A message directory for zenoh-ros2-sdk (`<pkg>/msg/*.msg`, `<pkg>/srv/*.srv`): hodyn_msgs
+    from msg/, and the two standard types they use from the share/ of the pinned ros-jazzy
+    wheels (rosidl's own files). With every definition here the SDK never falls back to cloning
+    its Git repositories."""
+    for kind in ("msg", "srv"):
+        shutil.copytree(REPO_ROOT / "msg" / kind, dest / "hodyn_msgs" / kind)
+    for package, name in (("std_msgs", "Header"), ("builtin_interfaces", "Time")):
+        (dest / package / "msg").mkdir(parents=True)
+        shutil.copy(venv_prefix() / "share" / package / "msg" / f"{name}.msg", dest / package / "msg")
+    return dest
+
+
+def replay_outputs(hodyn_bin, record, out_dir, output: str = "joint_higher_derivatives") -> tuple[int, list[bytes]]:
+    """`hodyn replay` of a live recording with the fanuc robot's URDF and reliable input (as the
+    Zenoh tests run the node): the number of inputs the recording holds and the payloads of the
+    replayed `output` topic."""
+    from mcap.reader import make_reader
+
+    replayed_path = out_dir / "replay.mcap"
+    params_file = out_dir / "fanuc.params.yaml"
+    params_file.write_text(
+        f"/**:\n  ros__parameters:\n    robot_description_file: {FANUC_URDF}\n    input:\n      qos: reliable\n"
+    )
+    done = run_hodyn(
+        hodyn_bin, "replay", str(record), "--out", str(replayed_path), "--config", str(params_file),
+        "--expect", str(record),
+    )
+    assert done.returncode == 0, done.stderr[-3000:]
+    recorded_inputs = 0
+    with open(record, "rb") as f:
+        for _, channel, _ in make_reader(f).iter_messages():
+            recorded_inputs += channel.topic.endswith("joint_accelerations")
+    payloads = []
+    with open(replayed_path, "rb") as f:
+        for _, channel, message in make_reader(f).iter_messages(log_time_order=False):
+            if channel.topic.endswith(f"/{output}"):
+                payloads.append(bytes(message.data))
+    return recorded_inputs, payloads
+
+
+@pytest.fixture
+def router():
+    """A router on 127.0.0.1 for one test, stopped after it."""
+    r = Router()
+    r.start()
+    yield r
+    r.stop()
